@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Quick start, command 2: set up .venv with the dev tools, lint, and run the tests.
+# Extra arguments go to pytest, e.g. `bash scripts/test.sh -m "not pipeline"`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh dev
+export DVC_NO_ANALYTICS=1
+# shellcheck disable=SC1091
+source .venv/bin/activate
+ruff check .
+python -m pytest "$@"

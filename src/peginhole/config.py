@@ -1,0 +1,295 @@
+"""Typed, validated parameters loaded from ``params.yaml``.
+
+Each section of ``params.yaml`` maps to a frozen dataclass that checks its values
+in ``__post_init__``; :func:`load_params` turns any violation into a
+:class:`~peginhole.errors.ParamsError` naming the file, the key, what was expected
+and what was found, before any stage does work. Lengths are metres, angles
+radians, times seconds, rates hertz.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, get_type_hints
+
+import yaml
+
+from peginhole.errors import ParamsError
+
+
+class _Invalid(Exception):
+    def __init__(self, key: str, expected: str, found: Any):
+        self.key, self.expected, self.found = key, expected, found
+        super().__init__(f"{key}: expected {expected}, found {found!r}")
+
+
+def _check(obj: Any, key: str, ok: Callable[[Any], bool], expected: str) -> None:
+    value = getattr(obj, key)
+    if not ok(value):
+        raise _Invalid(key, expected, value)
+
+
+def _positive(v: float) -> bool:
+    return v > 0 and math.isfinite(v)
+
+
+def _non_negative(v: float) -> bool:
+    return v >= 0 and math.isfinite(v)
+
+
+@dataclass(frozen=True)
+class BaseParams:
+    """Project-wide settings: ``seed`` is the one root of every random generator."""
+
+    seed: int = 20231109
+
+    def __post_init__(self) -> None:
+        _check(self, "seed", lambda v: v >= 0, "an integer >= 0")
+
+
+@dataclass(frozen=True)
+class PartsParams:
+    """Peg and hole geometry, m. ``clearance_m`` is diametral (hole minus peg diameter)."""
+
+    peg_diameter_m: float = 0.020
+    clearance_m: float = 0.0004
+    depth_m: float = 0.012
+    peg_length_m: float = 0.060
+
+    def __post_init__(self) -> None:
+        _check(self, "peg_diameter_m", lambda v: 0.001 <= v <= 0.2, "a diameter in [0.001, 0.2] m")
+        _check(self, "clearance_m", lambda v: 0 < v < self.peg_diameter_m,
+               "a diametral clearance in (0, peg_diameter_m) m")
+        _check(self, "depth_m", lambda v: 0.001 <= v <= 0.2, "a mating depth in [0.001, 0.2] m")
+        _check(self, "peg_length_m", lambda v: v > self.depth_m, "a length > depth_m")
+
+    @property
+    def peg_radius_m(self) -> float:
+        return 0.5 * self.peg_diameter_m
+
+    @property
+    def hole_radius_m(self) -> float:
+        return 0.5 * (self.peg_diameter_m + self.clearance_m)
+
+
+@dataclass(frozen=True)
+class TaskSpaceParams:
+    """Initial states (SPEC §5): tip offset, tip height above the mouth, tilt, any spin.
+
+    The offset magnitude, the height and the tilt magnitude are uniform in their
+    ranges; the offset azimuth, the tilt-axis azimuth and the spin are uniform on the
+    circle.
+    """
+
+    offset_min_m: float = 0.0
+    offset_max_m: float = 0.015
+    height_min_m: float = 0.005
+    height_max_m: float = 0.030
+    tilt_max_rad: float = 0.13962634015954636  # 8 degrees
+
+    def __post_init__(self) -> None:
+        _check(self, "offset_min_m", _non_negative, "a length >= 0 m")
+        _check(self, "offset_max_m", lambda v: v >= self.offset_min_m and v < 0.5,
+               "a length in [offset_min_m, 0.5) m")
+        _check(self, "height_min_m", _positive, "a height > 0 m")
+        _check(self, "height_max_m", lambda v: self.height_min_m <= v < 1.0,
+               "a height in [height_min_m, 1) m")
+        _check(self, "tilt_max_rad", lambda v: 0 <= v <= math.radians(30),
+               "an angle in [0, 0.5236] rad (30 degrees)")
+
+
+@dataclass(frozen=True)
+class DemosParams:
+    """The synthetic human demonstrator and the simulated motion capture.
+
+    ``source`` is ``"synthetic"`` or the path of a folder of recorded CSVs in the raw
+    schema (README) with its ``rigid_bodies.json``.
+    """
+
+    source: str = "synthetic"
+    n_demos: int = 10
+    rate_hz: float = 120.0
+    duration_min_s: float = 4.0
+    duration_max_s: float = 8.0
+    hover_min_m: float = 0.002
+    hover_max_m: float = 0.005
+    hesitations_max: int = 2
+    hesitation_min_s: float = 0.2
+    hesitation_max_s: float = 0.8
+    speed_variation: float = 0.5
+    tremor_pos_m: float = 0.0001
+    tremor_rot_rad: float = 0.0017453292519943296  # 0.1 degree
+    tremor_band_hz: tuple[float, float] = (1.0, 12.0)
+    marker_noise_m: float = 0.0003
+    occlusions_per_s: float = 0.3
+    occlusion_max_frames: int = 6
+    outlier_prob: float = 0.002
+    outlier_min_m: float = 0.005
+    outlier_max_m: float = 0.02
+    peg_marker_side_m: float = 0.06
+    peg_marker_offset_m: float = 0.07
+    hole_marker_side_m: float = 0.08
+    hole_marker_height_m: float = 0.005
+
+    def __post_init__(self) -> None:
+        _check(self, "source", lambda v: isinstance(v, str) and v != "",
+               "'synthetic' or a folder of recorded CSVs")
+        _check(self, "n_demos", lambda v: isinstance(v, int) and 2 <= v <= 10000,
+               "an integer in [2, 10000] (a ProMP needs at least 2 demonstrations)")
+        _check(self, "rate_hz", lambda v: 10 <= v <= 2000, "a capture rate in [10, 2000] Hz")
+        _check(self, "duration_min_s", lambda v: v >= 1.0, "a duration >= 1 s")
+        _check(self, "duration_max_s", lambda v: v >= self.duration_min_s,
+               "a duration >= duration_min_s")
+        _check(self, "hover_min_m", _positive, "a height > 0 m")
+        _check(self, "hover_max_m", lambda v: v >= self.hover_min_m, "a height >= hover_min_m")
+        _check(self, "hesitations_max", lambda v: isinstance(v, int) and v >= 0,
+               "an integer >= 0")
+        _check(self, "hesitation_min_s", _non_negative, "a duration >= 0 s")
+        _check(self, "hesitation_max_s", lambda v: v >= self.hesitation_min_s,
+               "a duration >= hesitation_min_s")
+        _check(self, "speed_variation", lambda v: 0 <= v <= 2, "a log-speed std in [0, 2]")
+        _check(self, "tremor_pos_m", lambda v: 0 <= v <= 0.005, "an amplitude in [0, 0.005] m")
+        _check(self, "tremor_rot_rad", lambda v: 0 <= v <= 0.05, "an amplitude in [0, 0.05] rad")
+        _check(self, "tremor_band_hz",
+               lambda v: len(v) == 2 and 0 < v[0] < v[1] < 0.5 * self.rate_hz,
+               "a band [low, high] with 0 < low < high < rate_hz / 2")
+        _check(self, "marker_noise_m", lambda v: 0 <= v <= 0.005, "a noise std in [0, 0.005] m")
+        _check(self, "occlusions_per_s", _non_negative, "a rate >= 0 per marker and second")
+        _check(self, "occlusion_max_frames", lambda v: isinstance(v, int) and v >= 1,
+               "an integer >= 1")
+        _check(self, "outlier_prob", lambda v: 0 <= v <= 0.2, "a probability in [0, 0.2]")
+        _check(self, "outlier_min_m", _non_negative, "a length >= 0 m")
+        _check(self, "outlier_max_m", lambda v: v >= self.outlier_min_m,
+               "a length >= outlier_min_m")
+        for key in ("peg_marker_side_m", "peg_marker_offset_m", "hole_marker_side_m"):
+            _check(self, key, lambda v: 0.005 <= v <= 1.0, "a length in [0.005, 1] m")
+        _check(self, "hole_marker_height_m", _non_negative, "a length >= 0 m")
+
+    @property
+    def synthetic(self) -> bool:
+        return self.source == "synthetic"
+
+
+@dataclass(frozen=True)
+class TransformsParams:
+    """Rigid-body fit, gap handling and SE(3) smoothing (SPEC §4)."""
+
+    outlier_threshold_m: float = 0.002
+    jump_threshold_m: float = 0.003
+    jump_half_window: int = 3
+    max_gap_frames: int = 12
+    long_gap: str = "drop"
+    min_segment_frames: int = 120
+    smoothing_window_s: float = 0.25
+    min_rank_ratio: float = 0.05
+
+    def __post_init__(self) -> None:
+        _check(self, "outlier_threshold_m", lambda v: 0 < v <= 0.1, "a distance in (0, 0.1] m")
+        _check(self, "jump_threshold_m", lambda v: 0 < v <= 0.1, "a distance in (0, 0.1] m")
+        _check(self, "jump_half_window", lambda v: isinstance(v, int) and v >= 1,
+               "an integer >= 1 (frames)")
+        _check(self, "max_gap_frames", lambda v: isinstance(v, int) and v >= 0, "an integer >= 0")
+        _check(self, "long_gap", lambda v: v in ("drop", "split"), "'drop' or 'split'")
+        _check(self, "min_segment_frames", lambda v: isinstance(v, int) and v >= 2,
+               "an integer >= 2")
+        _check(self, "smoothing_window_s", lambda v: 0 <= v <= 5, "a window in [0, 5] s")
+        _check(self, "min_rank_ratio", lambda v: 0 < v < 1, "a ratio in (0, 1)")
+
+
+@dataclass(frozen=True)
+class Params:
+    """All sections of ``params.yaml``."""
+
+    base: BaseParams = field(default_factory=BaseParams)
+    parts: PartsParams = field(default_factory=PartsParams)
+    task_space: TaskSpaceParams = field(default_factory=TaskSpaceParams)
+    demos: DemosParams = field(default_factory=DemosParams)
+    transforms: TransformsParams = field(default_factory=TransformsParams)
+
+
+def _coerce(section: str, key: str, value: Any, hint: Any, source: Path) -> Any:
+    """Check the YAML value's type against the dataclass field's annotation."""
+    where = f"{section}.{key}"
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParamsError(source, where, "an integer", repr(value))
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParamsError(source, where, "a number", repr(value))
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ParamsError(source, where, "a string", repr(value))
+        return value
+    if getattr(hint, "__origin__", None) is tuple:
+        if not isinstance(value, list | tuple) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value
+        ):
+            raise ParamsError(source, where, "a list of numbers", repr(value))
+        return tuple(float(v) for v in value)
+    return value
+
+
+def params_from_dict(data: dict[str, Any], source: str | Path = "params.yaml") -> Params:
+    """Build :class:`Params` from a nested mapping; missing keys take their defaults.
+
+    Raises
+    ------
+    ParamsError
+        For an unknown section or key, a value of the wrong type or out of range.
+    """
+    source = Path(source)
+    if not isinstance(data, dict):
+        raise ParamsError(source, "top level", "a mapping of sections", type(data).__name__)
+    sections = {f.name: f for f in fields(Params)}
+    built = {}
+    for name in data:
+        if name not in sections:
+            raise ParamsError(source, name, f"one of the sections {sorted(sections)}", repr(name))
+    for name, f in sections.items():
+        cls = f.default_factory  # type: ignore[misc]
+        section_data = data.get(name) or {}
+        if not isinstance(section_data, dict):
+            raise ParamsError(source, name, "a mapping of keys", repr(section_data))
+        hints = get_type_hints(cls)
+        known = {g.name for g in fields(cls)}
+        for key in section_data:
+            if key not in known:
+                raise ParamsError(source, f"{name}.{key}", f"one of {sorted(known)}", repr(key))
+        values = {k: _coerce(name, k, v, hints[k], source) for k, v in section_data.items()}
+        try:
+            built[name] = cls(**values)
+        except _Invalid as err:
+            raise ParamsError(source, f"{name}.{err.key}", err.expected, repr(err.found)) from None
+    return Params(**built)
+
+
+def load_params(path: str | Path) -> Params:
+    """Read and validate ``params.yaml``."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ParamsError(path, "file", "a readable params file", str(err)) from None
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as err:
+        raise ParamsError(path, "syntax", "valid YAML", str(err).splitlines()[0]) from None
+    return params_from_dict(data, path)
+
+
+def params_to_dict(params: Params) -> dict[str, Any]:
+    """Nested plain-data form of :class:`Params` (tuples as lists), e.g. for YAML."""
+
+    def plain(v: Any) -> Any:
+        return list(v) if isinstance(v, tuple) else v
+
+    return {
+        name: {k: plain(v) for k, v in dataclasses.asdict(getattr(params, name)).items()}
+        for name in (f.name for f in fields(Params))
+    }

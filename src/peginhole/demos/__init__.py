@@ -1,0 +1,1 @@
+"""Demonstrations: the synthetic human demonstrator, simulated capture, raw CSV files."""

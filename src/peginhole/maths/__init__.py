@@ -1,0 +1,1 @@
+"""Pure, vectorised numpy maths of the method: rigid fits, SE(3) helpers, features."""

@@ -1,0 +1,1 @@
+"""Thin I/O wrappers, one module per DVC stage of ``dvc.yaml``."""

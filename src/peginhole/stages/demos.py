@@ -1,0 +1,110 @@
+"""Stage ``demos``: raw marker CSVs and rigid-body definitions.
+
+With ``demos.source: synthetic`` the synthetic demonstrator and simulated capture
+write ``demo_NNN.csv``, ``rigid_bodies.json`` and the true peg poses
+``truth.parquet``; otherwise the recorded CSVs of the named folder are validated and
+copied (no truth file).
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from peginhole import schemas
+from peginhole.artifacts import atomic_dir, write_table
+from peginhole.config import Params
+from peginhole.demos.capture import capture_markers, hole_placement
+from peginhole.demos.demonstrator import demonstrate
+from peginhole.demos.raw_io import (
+    RIGID_BODIES_FILE,
+    TRUTH_FILE,
+    list_raw_demos,
+    read_raw_demo,
+    write_raw_demo,
+)
+from peginhole.demos.rigid_bodies import (
+    RigidBody,
+    read_rigid_bodies,
+    square_layout,
+    write_rigid_bodies,
+)
+from peginhole.errors import InputError
+from peginhole.maths import se3
+from peginhole.seeding import rng_for
+from peginhole.task_space import sample_task_space
+
+log = logging.getLogger(__name__)
+
+
+def default_bodies(params: Params) -> dict[str, RigidBody]:
+    """Four markers in a square on each part (the paper's Fig. 2).
+
+    Peg: a square plate ``peg_marker_offset_m`` behind the tip (towards the gripper,
+    ``-z_P``). Hole: a square on the block's top face, ``hole_marker_height_m`` up.
+    """
+    d = params.demos
+    names = ("m1", "m2", "m3", "m4")
+    return {
+        "peg": RigidBody("peg", names, square_layout(d.peg_marker_side_m, -d.peg_marker_offset_m)),
+        "hole": RigidBody("hole", names, square_layout(d.hole_marker_side_m,
+                                                       d.hole_marker_height_m)),
+    }
+
+
+def synthesise(params: Params, out: Path) -> int:
+    """Write ``params.demos.n_demos`` synthetic demonstrations into folder ``out``.
+
+    Returns the number of frames written.
+    """
+    seed = params.base.seed
+    bodies = default_bodies(params)
+    write_rigid_bodies(out / RIGID_BODIES_FILE, bodies)
+    R_WH, p_WH = hole_placement(rng_for(seed, "demos", "hole-placement"))
+    truth = []
+    frames = 0
+    for i in range(params.demos.n_demos):
+        rng = rng_for(seed, "demos", i)
+        start = sample_task_space(rng, 1, params.task_space)
+        demo = demonstrate(start, params.parts, params.demos, rng)
+        markers = capture_markers(demo, bodies, R_WH, p_WH, params.demos, rng)
+        name = f"demo_{i:03d}"
+        write_raw_demo(out / f"{name}.csv", demo.time, markers, bodies)
+        truth.append(pd.DataFrame(
+            np.column_stack([demo.p, se3.matrix_to_quat(demo.R)]), columns=schemas.PEG_POSE,
+        ).assign(demo=name, frame=np.arange(len(demo.time)), time=demo.time))
+        frames += len(demo.time)
+    write_table(pd.concat(truth)[list(schemas.TRUTH)], out / TRUTH_FILE)
+    return frames
+
+
+def copy_recordings(source: Path, out: Path) -> int:
+    """Validate the recorded CSVs of ``source`` and copy them into ``out``."""
+    if not source.is_dir():
+        raise InputError(source, "demos.source", "'synthetic' or an existing folder of CSVs",
+                         "no such folder")
+    bodies = read_rigid_bodies(source / RIGID_BODIES_FILE)
+    files = list_raw_demos(source)
+    if len(files) < 2:
+        raise InputError(source, "files", "at least 2 demonstrations", str(len(files)))
+    frames = 0
+    for f in files:
+        frames += len(read_raw_demo(f, bodies).time)
+        shutil.copy2(f, out / f.name)
+    shutil.copy2(source / RIGID_BODIES_FILE, out / RIGID_BODIES_FILE)
+    return frames
+
+
+def run_demos(params: Params, out: Path) -> None:
+    """Build the raw folder ``out`` atomically from ``params.demos.source``."""
+    with atomic_dir(out) as tmp:
+        if params.demos.synthetic:
+            frames = synthesise(params, tmp)
+        else:
+            frames = copy_recordings(Path(params.demos.source), tmp)
+    log.info("demos: wrote %d demonstrations, %d frames, to %s",
+             len(list_raw_demos(out)), frames, out)
