@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import replace
 from peginhole.config import Params
 from peginhole.demos.demonstrator import _phase_profile, demonstrate
 from peginhole.parts import penetration
 from peginhole.seeding import rng_for
 from peginhole.task_space import PegPoseParams, peg_pose, sample_task_space, tilt_of
+
+from conftest import replace
 
 PARAMS = Params()
 
@@ -38,8 +39,7 @@ def test_penetration_check_detects_wall_and_bottom_violations():
     """The negative cases: the geometric check is not vacuous."""
     zero = np.zeros(3)
     def pose(offset, height, tilt):
-        return peg_pose(PegPoseParams(np.array([offset, 0, 0]) * 0 + offset, zero, zero + height,
-                                      zero + tilt, zero, zero))
+        return peg_pose(PegPoseParams(zero + offset, zero, zero + height, zero + tilt, zero, zero))
     R, p = pose(0.001, -0.005, 0.0)  # 1 mm off-axis, 5 mm deep: through the wall
     assert penetration(R, p, PARAMS.parts).min() > 0.0007
     R, p = pose(0.0, -0.005, np.radians(5))  # rigidly tilted 5 degrees at 5 mm depth

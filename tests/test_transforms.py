@@ -10,13 +10,14 @@ import pandas as pd
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import leftovers, replace, small_params
 from peginhole import schemas
 from peginhole.demos.raw_io import read_raw_demo, write_raw_demo
 from peginhole.demos.rigid_bodies import read_rigid_bodies
 from peginhole.errors import InputError
 from peginhole.stages.demos import run_demos
 from peginhole.stages.transforms import run_transforms, segments_from_raw
+
+from conftest import leftovers, replace, small_params
 
 
 def pose_errors(raw_dir: Path, poses: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:

@@ -96,8 +96,9 @@ def read_table(
         bad = ~np.isfinite(values)
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
+            value = df[col].iloc[row]
             raise InputError(path, f"column {col!r}, row {row}", "a finite number",
-                             repr(df[col].iloc[row]))
+                             repr(value.item() if isinstance(value, np.generic) else value))
     if df.empty:
         raise InputError(path, "rows", "at least one row", "an empty table")
     return df

@@ -1,0 +1,108 @@
+"""DVC end to end on small params, in a temporary copy of the repository.
+
+Checks that ``dvc repro`` builds every stage, that a second run does nothing, that a
+parameter change reruns exactly the stages downstream of it, and that stage commands
+run the code of the copy they run in (as ``dvc exp run --queue`` workspaces need).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from conftest import REPO
+
+pytestmark = pytest.mark.pipeline
+
+SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0}}
+STAGES = ("demos", "transforms", "features")
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    env.pop("PYTHONPATH", None)
+    env["DVC_NO_ANALYTICS"] = "1"
+    for who in ("AUTHOR", "COMMITTER"):
+        env[f"GIT_{who}_NAME"] = "pipeline test"
+        env[f"GIT_{who}_EMAIL"] = "test@localhost"
+    return env
+
+
+def _run(cwd: Path, *cmd: str) -> str:
+    proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed:\n{proc.stdout}\n{proc.stderr}")
+    return proc.stdout + proc.stderr
+
+
+def _ran(output: str) -> set[str]:
+    return set(re.findall(r"Running stage '([^']+)'", output))
+
+
+def _set_params(repo: Path, changes: dict) -> None:
+    path = repo / "params.yaml"
+    data = yaml.safe_load(path.read_text())
+    for section, values in changes.items():
+        data[section].update(values)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory) -> Path:
+    """A git + DVC copy of this repository's tracked and unignored files."""
+    dest = tmp_path_factory.mktemp("pipeline") / "repo"
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for name in files:
+        src = REPO / name
+        if src.is_file() and not name.startswith(".dvc/tmp"):
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
+    _set_params(dest, SMALL)
+    _run(dest, "git", "init", "-q")
+    _run(dest, "git", "add", "-A")
+    _run(dest, "git", "commit", "-q", "-m", "copy")
+    return dest
+
+
+def test_repro_builds_everything_then_nothing(repo):
+    out = _run(repo, "dvc", "repro")
+    assert _ran(out) == set(STAGES)
+    assert "Data and pipelines are up to date" in _run(repo, "dvc", "status")
+    geo = pd.read_parquet(repo / "data" / "features" / "geometric.parquet")
+    assert geo["demo"].nunique() == 3
+    assert _ran(_run(repo, "dvc", "repro")) == set()
+
+
+def test_param_changes_rerun_exactly_the_downstream_stages(repo):
+    _run(repo, "dvc", "repro")
+    _set_params(repo, {"transforms": {"smoothing_window_s": 0.2}})
+    assert _ran(_run(repo, "dvc", "repro")) == {"transforms", "features"}
+    _set_params(repo, {"demos": {"n_demos": 4}})
+    status = _run(repo, "dvc", "status")
+    assert "demos" in status
+    assert _ran(_run(repo, "dvc", "repro")) == set(STAGES)
+    geo = pd.read_parquet(repo / "data" / "features" / "geometric.parquet")
+    assert geo["demo"].nunique() == 4
+    assert _ran(_run(repo, "dvc", "repro")) == set()
+
+
+def test_stage_commands_import_the_code_of_their_own_copy(repo):
+    stage = repo / "src" / "peginhole" / "stages" / "demos.py"
+    original = stage.read_text()
+    stage.write_text(original + "\n(__import__('pathlib').Path('ran-copy-code')).touch()\n")
+    try:
+        _run(repo, "dvc", "repro", "demos")
+        assert (repo / "ran-copy-code").exists()
+    finally:
+        stage.write_text(original)
+        (repo / "ran-copy-code").unlink(missing_ok=True)
