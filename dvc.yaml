@@ -45,3 +45,85 @@ stages:
     outs:
       - data/features/geometric.parquet
       - data/features/cartesian.parquet
+
+  align:
+    cmd: PYTHONPATH=src python -m peginhole align --params params.yaml --features data/features --out data/aligned
+    deps:
+      - src/peginhole/stages/align.py
+      - src/peginhole/skill/alignment.py
+      - src/peginhole/skill/build.py
+      - src/peginhole/maths/dtw.py
+      - data/features/geometric.parquet
+      - data/features/cartesian.parquet
+    params:
+      - align
+      - method.use_alpha
+    outs:
+      - data/aligned/geometric.parquet
+      - data/aligned/cartesian.parquet
+      - data/aligned/paths.parquet
+      - data/aligned/alignment.json:
+          cache: false
+
+  models:
+    cmd: PYTHONPATH=src python -m peginhole models --params params.yaml --aligned data/aligned --out models
+    deps:
+      - src/peginhole/stages/models.py
+      - src/peginhole/skill/model.py
+      - src/peginhole/maths/promp.py
+      - src/peginhole/maths/time_stages.py
+      - data/aligned/geometric.parquet
+      - data/aligned/cartesian.parquet
+    params:
+      - models
+      - method.use_alpha
+      - method.stage_cov_floor
+      - parts.depth_m
+    outs:
+      - models/geometric.npz
+      - models/geometric.json
+      - models/cartesian.npz
+      - models/cartesian.json
+
+  model_figures:
+    cmd: PYTHONPATH=src python -m peginhole model-figures --params params.yaml --aligned data/aligned --models models --out reports/figures
+    deps:
+      - src/peginhole/stages/model_figures.py
+      - src/peginhole/reporting/figures.py
+      - data/aligned/geometric.parquet
+      - data/aligned/cartesian.parquet
+      - models/geometric.npz
+      - models/cartesian.npz
+    params:
+      - base.seed
+    plots:
+      - reports/figures/aligned_geometric.png:
+          cache: false
+      - reports/figures/aligned_cartesian.png:
+          cache: false
+      - reports/figures/promp_geometric.png:
+          cache: false
+      - reports/figures/promp_cartesian.png:
+          cache: false
+
+  check:
+    cmd: PYTHONPATH=src python -m peginhole check --params params.yaml --features data/features --out reports/kinematic_check.json
+    deps:
+      - src/peginhole/stages/check.py
+      - src/peginhole/control
+      - src/peginhole/skill
+      - src/peginhole/maths
+      - data/features/geometric.parquet
+      - data/features/cartesian.parquet
+    params:
+      - base.seed
+      - parts.depth_m
+      - task_space
+      - method
+      - align
+      - models
+      - control
+      - check
+    metrics:
+      - reports/kinematic_check.json:
+          cache: false

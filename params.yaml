@@ -53,3 +53,40 @@ transforms:
   min_segment_frames: 120     # shorter pieces are dropped
   smoothing_window_s: 0.25    # SE(3) low-pass (Hann window width); 0 disables
   min_rank_ratio: 0.05        # visible markers with less spread count as collinear
+
+method:                     # SPEC §4a readings; `peginhole check --reading literal` flips all
+  use_alpha: false          # alpha in the DTW distance, stage likelihood and conditioning
+  final_target: nominal     # last stage targets x=0, beta=0, z=-depth (paper: conditioned)
+  clip_gain: true           # conditioning gain clipped to [0, 1] per dimension
+  clip_magnitudes: true     # x and beta targets clipped at 0
+  stage_cov_floor: 0.1      # smallest stage std, standardised units (paper: none)
+  target: midpoint          # phase inside the next stage: midpoint or start
+  stall_eps: 0.05           # increment below this fraction of a step: target one stage on
+  max_back: 1               # controllers with history move back at most this many stages
+
+align:
+  n_points: 200             # N': points on phase [0, 1] after DTW
+  metric: euclidean         # local DTW cost (Eq. 9); sqeuclidean as dtaidistance/tslearn
+
+models:
+  n_basis: 20               # RBFs per dimension
+  basis_overlap: 0.7        # activation at half a centre spacing (movement_primitives' h)
+  ridge: 1.0e-6             # lambda of the per-demo ridge regression
+  weight_regulariser: 1.0e-8  # added to the weight covariance diagonal
+  joint: false              # true: one weight covariance coupling all dimensions
+  l_thre: 0.6               # Eq. 14 distance threshold (standardised units)
+  t_thre: 0.1               # Eq. 14 phase-span threshold
+  obs_var: 1.0e-4           # via-point observation variance (standardised units)
+
+control:
+  max_step_m: 0.001         # per control step, every controller
+  max_step_rad: 0.008726646259971648   # 0.5 degree
+
+check:                      # closed-loop kinematic check (perfect tracking, no contact)
+  n_states: 300
+  max_steps: 150
+  insert_x_m: 0.0002        # clean insertion: x, beta below these at full depth
+  insert_beta_rad: 0.005235987755982988  # 0.3 degree
+  depth_tolerance_m: 0.0005
+  entry_x_m: 0.0002         # misaligned entry: below the mouth with x or beta above these
+  entry_beta_rad: 0.017453292519943295   # 1 degree

@@ -22,8 +22,9 @@ from conftest import REPO
 
 pytestmark = pytest.mark.pipeline
 
-SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0}}
-STAGES = ("demos", "transforms", "features")
+SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0},
+         "align": {"n_points": 60}, "models": {"n_basis": 8}, "check": {"n_states": 20}}
+STAGES = ("demos", "transforms", "features", "align", "models", "model_figures", "check")
 
 
 def _env() -> dict[str, str]:
@@ -58,13 +59,20 @@ def _set_params(repo: Path, changes: dict) -> None:
 
 @pytest.fixture(scope="module")
 def repo(tmp_path_factory) -> Path:
-    """A git + DVC copy of this repository's tracked and unignored files."""
+    """A git + DVC copy of this repository: tracked files, and untracked code and config.
+
+    Untracked files under the artefact folders (data, models, reports) are outputs of
+    the workspace's own runs and stay behind.
+    """
     dest = tmp_path_factory.mktemp("pipeline") / "repo"
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO,
                            capture_output=True, text=True, check=True).stdout.split()
+    tracked = set(subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
+                                 check=True).stdout.split())
+    artefacts = ("data/", "models/", "reports/", ".dvc/tmp")
     for name in files:
         src = REPO / name
-        if src.is_file() and not name.startswith(".dvc/tmp"):
+        if src.is_file() and (name in tracked or not name.startswith(artefacts)):
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / name)
     _set_params(dest, SMALL)
@@ -86,7 +94,10 @@ def test_repro_builds_everything_then_nothing(repo):
 def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     _run(repo, "dvc", "repro")
     _set_params(repo, {"transforms": {"smoothing_window_s": 0.2}})
-    assert _ran(_run(repo, "dvc", "repro")) == {"transforms", "features"}
+    downstream = set(STAGES) - {"demos"}
+    assert _ran(_run(repo, "dvc", "repro")) == downstream
+    _set_params(repo, {"models": {"l_thre": 0.8}})
+    assert _ran(_run(repo, "dvc", "repro")) == {"models", "model_figures", "check"}
     _set_params(repo, {"demos": {"n_demos": 4}})
     status = _run(repo, "dvc", "status")
     assert "demos" in status

@@ -111,6 +111,101 @@ def features(
     run_features(poses, out)
 
 
+@app.command()
+@_stage
+def align(
+    features: Annotated[Path, typer.Option(help="Folder of geometric.parquet and "
+                                                "cartesian.parquet (stage features).")] = Path(
+        "data/features"),
+    out: Annotated[Path, typer.Option(help="Folder for the aligned sets, alignment.json "
+                                           "and paths.parquet.")] = Path("data/aligned"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage align: DTW alignment onto the medoid demonstration, resampled to align.n_points.
+
+    The DTW distance (Eq. 9) uses the standardised features of each representation;
+    alpha only with method.use_alpha.
+    """
+    from peginhole.config import load_params
+    from peginhole.stages.align import run_align
+
+    run_align(load_params(params), features, out)
+
+
+@app.command()
+@_stage
+def models(
+    aligned: Annotated[Path, typer.Option(help="Folder of the aligned sets (stage align).")] = Path(
+        "data/aligned"),
+    out: Annotated[Path, typer.Option(help="Folder for <representation>.npz/.json.")] = Path(
+        "models"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage models: ProMP (Eqs. 10-11) and time stages (Eq. 14) per representation.
+
+    models.n_basis RBFs per dimension, ridge weights, weight distribution by maximum
+    likelihood; stages by models.l_thre / models.t_thre, a Gaussian per stage.
+    """
+    from peginhole.config import load_params
+    from peginhole.stages.models import run_models
+
+    run_models(load_params(params), aligned, out)
+
+
+@app.command("model-figures")
+@_stage
+def model_figures(
+    aligned: Annotated[Path, typer.Option(help="Folder of the aligned sets.")] = Path(
+        "data/aligned"),
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the models.")] = Path(
+        "models"),
+    out: Annotated[Path, typer.Option(help="Folder for the PNG figures.")] = Path(
+        "reports/figures"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage model_figures: aligned demonstrations, ProMP mean +- 2 sigma and samples, stages.
+
+    Analogues of the paper's Figs. 5-8 for both representations.
+    """
+    from peginhole.config import load_params
+    from peginhole.stages.model_figures import run_model_figures
+
+    run_model_figures(load_params(params), aligned, models_dir, out)
+
+
+@app.command()
+@_stage
+def check(
+    features: Annotated[Path, typer.Option(help="Folder of the feature tables.")] = Path(
+        "data/features"),
+    out: Annotated[Path, typer.Option(help="Metrics JSON to write.")] = Path(
+        "reports/kinematic_check.json"),
+    reading: Annotated[str, typer.Option(help="default, literal (the paper read literally, "
+                                              "SPEC 4a) or both.")] = "both",
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage check: closed-loop kinematic check of the knowledge action.
+
+    From check.n_states seeded task-space states, apply the knowledge action with
+    perfect tracking and no contact for up to check.max_steps steps; count clean
+    insertions and misaligned entries, per representation and reading.
+    """
+    from peginhole.config import load_params
+    from peginhole.errors import ParamsError
+    from peginhole.stages.check import READINGS, run_check
+
+    if reading not in (*READINGS, "both"):
+        raise ParamsError("--reading", "value", "default, literal or both", repr(reading))
+    readings = READINGS if reading == "both" else (reading,)
+    metrics = run_check(load_params(params), features, out, readings)
+    for rep, by_reading in metrics.items():
+        for name, m in by_reading.items():
+            typer.echo(f"{rep:<10} {name:<8} clean insertions "
+                       f"{100 * m['clean_insertion_rate']:5.1f}%  misaligned entries "
+                       f"{100 * m['misaligned_entry_rate']:5.1f}%"
+                       f"  ({m['n_states']} states, {m['n_stages']} stages)")
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

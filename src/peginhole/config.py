@@ -201,6 +201,111 @@ class TransformsParams:
 
 
 @dataclass(frozen=True)
+class MethodParams:
+    """The readings of SPEC §4a: each deviation from the literal paper is a switch.
+
+    The defaults are the project's reading; :meth:`literal` returns the paper read
+    literally (α everywhere, conditioned end point as the last target, no gain
+    clipping, no covariance floor, no stall rule, no history constraint).
+    """
+
+    use_alpha: bool = False
+    final_target: str = "nominal"
+    clip_gain: bool = True
+    clip_magnitudes: bool = True
+    stage_cov_floor: float = 0.1
+    target: str = "midpoint"
+    stall_eps: float = 0.05
+    max_back: int = 1
+
+    def __post_init__(self) -> None:
+        _check(self, "final_target", lambda v: v in ("nominal", "conditioned"),
+               "'nominal' or 'conditioned'")
+        _check(self, "stage_cov_floor", lambda v: 0 <= v <= 10,
+               "a standard deviation in [0, 10] (standardised units)")
+        _check(self, "target", lambda v: v in ("midpoint", "start"), "'midpoint' or 'start'")
+        _check(self, "stall_eps", lambda v: 0 <= v < 1, "a fraction of a step in [0, 1)")
+        _check(self, "max_back", lambda v: isinstance(v, int) and v >= -1,
+               "an integer >= 0, or -1 for no history constraint")
+
+    def literal(self) -> MethodParams:
+        """The paper read literally (SPEC §4a)."""
+        return dataclasses.replace(self, use_alpha=True, final_target="conditioned",
+                                   clip_gain=False, clip_magnitudes=False,
+                                   stage_cov_floor=0.0, stall_eps=0.0, max_back=-1)
+
+
+@dataclass(frozen=True)
+class AlignParams:
+    """DTW alignment (Eq. 9): resampled length and local cost."""
+
+    n_points: int = 200
+    metric: str = "euclidean"
+
+    def __post_init__(self) -> None:
+        _check(self, "n_points", lambda v: isinstance(v, int) and 10 <= v <= 10000,
+               "an integer in [10, 10000]")
+        _check(self, "metric", lambda v: v in ("euclidean", "sqeuclidean"),
+               "'euclidean' or 'sqeuclidean'")
+
+
+@dataclass(frozen=True)
+class ModelsParams:
+    """ProMP (Eqs. 10-11) and time stages (Eq. 14), in standardised feature units."""
+
+    n_basis: int = 20
+    basis_overlap: float = 0.7
+    ridge: float = 1e-6
+    weight_regulariser: float = 1e-8
+    joint: bool = False
+    l_thre: float = 0.6
+    t_thre: float = 0.1
+    obs_var: float = 1e-4
+
+    def __post_init__(self) -> None:
+        _check(self, "n_basis", lambda v: isinstance(v, int) and 2 <= v <= 200,
+               "an integer in [2, 200]")
+        _check(self, "basis_overlap", lambda v: 0 < v < 1, "an overlap in (0, 1)")
+        _check(self, "ridge", _non_negative, "a ridge factor >= 0")
+        _check(self, "weight_regulariser", _non_negative, "a variance >= 0")
+        _check(self, "l_thre", _positive, "a positive distance (standardised units)")
+        _check(self, "t_thre", lambda v: 0 < v <= 1, "a phase span in (0, 1]")
+        _check(self, "obs_var", _positive, "a positive variance (standardised units)")
+
+
+@dataclass(frozen=True)
+class ControlParams:
+    """Clipping of every controller's increment (SPEC §2), per control step."""
+
+    max_step_m: float = 0.001
+    max_step_rad: float = 0.008726646259971648  # 0.5 degree
+
+    def __post_init__(self) -> None:
+        _check(self, "max_step_m", lambda v: 0 < v <= 0.05, "a step in (0, 0.05] m")
+        _check(self, "max_step_rad", lambda v: 0 < v <= 0.5, "a step in (0, 0.5] rad")
+
+
+@dataclass(frozen=True)
+class CheckParams:
+    """Closed-loop kinematic check of the knowledge action (perfect tracking, no contact)."""
+
+    n_states: int = 300
+    max_steps: int = 150
+    insert_x_m: float = 0.0002
+    insert_beta_rad: float = 0.005235987755982988  # 0.3 degree
+    depth_tolerance_m: float = 0.0005
+    entry_x_m: float = 0.0002
+    entry_beta_rad: float = 0.017453292519943295  # 1 degree
+
+    def __post_init__(self) -> None:
+        _check(self, "n_states", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "max_steps", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        for key in ("insert_x_m", "insert_beta_rad", "depth_tolerance_m", "entry_x_m",
+                    "entry_beta_rad"):
+            _check(self, key, _positive, "a positive tolerance")
+
+
+@dataclass(frozen=True)
 class Params:
     """All sections of ``params.yaml``."""
 
@@ -209,11 +314,20 @@ class Params:
     task_space: TaskSpaceParams = field(default_factory=TaskSpaceParams)
     demos: DemosParams = field(default_factory=DemosParams)
     transforms: TransformsParams = field(default_factory=TransformsParams)
+    method: MethodParams = field(default_factory=MethodParams)
+    align: AlignParams = field(default_factory=AlignParams)
+    models: ModelsParams = field(default_factory=ModelsParams)
+    control: ControlParams = field(default_factory=ControlParams)
+    check: CheckParams = field(default_factory=CheckParams)
 
 
 def _coerce(section: str, key: str, value: Any, hint: Any, source: Path) -> Any:
     """Check the YAML value's type against the dataclass field's annotation."""
     where = f"{section}.{key}"
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ParamsError(source, where, "true or false", repr(value))
+        return value
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ParamsError(source, where, "an integer", repr(value))

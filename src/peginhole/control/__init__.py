@@ -1,0 +1,1 @@
+"""Controllers and their common action convention (SPEC §2)."""

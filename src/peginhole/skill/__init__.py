@@ -1,0 +1,1 @@
+"""The skill model: ProMP + time stages per representation, and the knowledge action."""
