@@ -90,3 +90,23 @@ check:                      # closed-loop kinematic check (perfect tracking, no 
   depth_tolerance_m: 0.0005
   entry_x_m: 0.0002         # misaligned entry: below the mouth with x or beta above these
   entry_beta_rad: 0.017453292519943295   # 1 degree
+
+sim:                        # PyBullet environment (README, Simulation: the numbers behind these)
+  time_step_s: 0.001        # 1 kHz: at 240 Hz a tilted peg pushed through the wall
+  substeps: 17              # physics steps per control step (about 59 Hz control)
+  solver_iterations: 150
+  contact_erp: 0.8
+  contact_breaking_threshold_m: 0.002
+  collision_margin_m: 0.0001  # Bullet's 1 mm default rounds edges: offsets slide in
+  friction: 0.9               # dry steel; at 0.8 a centred zero-clearance peg slid in
+  position_gain: 0.3
+  torque_scale: 1.0         # times the Panda's joint torque limits
+  ik_iterations: 100
+  ik_residual: 1.0e-6
+  grasp_offset_m: 0.04      # tool centre (link 11) to the peg tip, along the peg axis
+  max_steps: 200            # control steps per episode
+  success_tolerance_m: 0.0005  # success: tip within this of the full mating depth
+  ik_error_m: 0.003         # free-space tracking error that counts as an IK failure
+  workspace_lateral_m: 0.06
+  workspace_height_m: 0.1
+  fault_penetration_m: 0.002  # contact penetration that counts as a physics fault

@@ -6,3 +6,16 @@ representation", Front. Neurorobot. 17:1320251, as a DVC pipeline.
 """
 
 __version__ = "0.1.0"
+
+
+def _register() -> None:
+    """Register ``PegInHole-v0`` so that ``gymnasium.make("peginhole:PegInHole-v0")`` works."""
+    try:
+        from gymnasium.envs.registration import register, registry
+    except ImportError:  # the simulation extra is not installed
+        return
+    if "PegInHole-v0" not in registry:
+        register(id="PegInHole-v0", entry_point="peginhole.sim.env:PegInHoleEnv")
+
+
+_register()

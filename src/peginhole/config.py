@@ -306,6 +306,47 @@ class CheckParams:
 
 
 @dataclass(frozen=True)
+class SimParams:
+    """PyBullet settings of the environment, chosen to pass the physics validation suite.
+
+    Time step and solver iterations bound the wall penetration of a peg pushed by a
+    position-controlled arm; ``friction`` decides whether a zero-clearance peg can
+    enter and whether a tilted peg wedges or sticks at the mouth (README, Simulation).
+    """
+
+    time_step_s: float = 0.001
+    substeps: int = 17
+    solver_iterations: int = 150
+    contact_erp: float = 0.8
+    contact_breaking_threshold_m: float = 0.002
+    collision_margin_m: float = 0.0001
+    friction: float = 0.9
+    position_gain: float = 0.3
+    torque_scale: float = 1.0
+    ik_iterations: int = 100
+    ik_residual: float = 1e-6
+    grasp_offset_m: float = 0.04
+    max_steps: int = 200
+    success_tolerance_m: float = 0.0005
+    ik_error_m: float = 0.003
+    workspace_lateral_m: float = 0.06
+    workspace_height_m: float = 0.1
+    fault_penetration_m: float = 0.002
+
+    def __post_init__(self) -> None:
+        _check(self, "time_step_s", lambda v: 1e-5 <= v <= 0.01, "a time step in [1e-5, 0.01] s")
+        for key in ("substeps", "solver_iterations", "ik_iterations", "max_steps"):
+            _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "contact_erp", lambda v: 0 < v <= 1, "an ERP in (0, 1]")
+        _check(self, "friction", _non_negative, "a friction coefficient >= 0")
+        _check(self, "position_gain", lambda v: 0 < v <= 1, "a gain in (0, 1]")
+        for key in ("contact_breaking_threshold_m", "collision_margin_m", "torque_scale",
+                    "ik_residual", "grasp_offset_m", "success_tolerance_m", "ik_error_m",
+                    "workspace_lateral_m", "workspace_height_m", "fault_penetration_m"):
+            _check(self, key, _positive, "a positive value")
+
+
+@dataclass(frozen=True)
 class Params:
     """All sections of ``params.yaml``."""
 
@@ -319,6 +360,7 @@ class Params:
     models: ModelsParams = field(default_factory=ModelsParams)
     control: ControlParams = field(default_factory=ControlParams)
     check: CheckParams = field(default_factory=CheckParams)
+    sim: SimParams = field(default_factory=SimParams)
 
 
 def _coerce(section: str, key: str, value: Any, hint: Any, source: Path) -> Any:

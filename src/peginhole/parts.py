@@ -27,10 +27,11 @@ def peg_surface_points(parts: PartsParams, n_around: int = 48, n_along: int = 25
 def penetration(R: np.ndarray, p: np.ndarray, parts: PartsParams) -> np.ndarray:
     """Deepest penetration of the peg into the hole part's solid, per pose, ``(N,)`` m.
 
-    A point of the peg below the top face (``z < 0``) penetrates by how far it lies
-    outside the bore radially, or below the bore's bottom. Points above the top face
-    never penetrate. Zero means the pose is geometrically admissible (checked on the
-    sample points of :func:`peg_surface_points`).
+    The solid is ``{z < 0}`` minus the bore ``{r < R_h, z > -depth}``. A peg point
+    inside it penetrates by its distance to the nearest free space: up through the top
+    face (``-z``) or into the bore (``sqrt(max(r - R_h, 0)² + max(-depth - z, 0)²)``).
+    Zero means the pose is geometrically admissible (checked on the sample points of
+    :func:`peg_surface_points`).
 
     Parameters
     ----------
@@ -38,8 +39,9 @@ def penetration(R: np.ndarray, p: np.ndarray, parts: PartsParams) -> np.ndarray:
     p : (N, 3) peg tip in H, m.
     """
     pts = np.einsum("nij,kj->nki", R, peg_surface_points(parts)) + p[:, None, :]
-    below = pts[..., 2] < 0.0
-    radial = np.hypot(pts[..., 0], pts[..., 1]) - parts.hole_radius_m
-    bottom = -parts.depth_m - pts[..., 2]
-    depth = np.where(below, np.maximum(np.maximum(radial, bottom), 0.0), 0.0)
+    z = pts[..., 2]
+    radial = np.maximum(np.hypot(pts[..., 0], pts[..., 1]) - parts.hole_radius_m, 0.0)
+    bottom = np.maximum(-parts.depth_m - z, 0.0)
+    to_bore = np.hypot(radial, bottom)
+    depth = np.where(z < 0.0, np.minimum(-z, to_bore), 0.0)
     return depth.max(axis=1)

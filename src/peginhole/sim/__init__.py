@@ -1,0 +1,1 @@
+"""PyBullet simulation: the peg-in-hole environment, its assets and a roll-out runner."""
