@@ -24,14 +24,14 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.image  # noqa: E402
-import numpy as np  # noqa: E402
-import pybullet as pb  # noqa: E402
+import matplotlib.image
+import numpy as np
+import pybullet as pb
 
-from peginhole.config import Params  # noqa: E402
-from peginhole.sim.env import PegInHoleEnv  # noqa: E402
-from peginhole.sim.runner import evaluate, evaluation_states, run_episode  # noqa: E402
-from peginhole.sim.scripted import ScriptedController  # noqa: E402
+from peginhole.config import Params
+from peginhole.sim.env import PegInHoleEnv
+from peginhole.sim.runner import evaluate, evaluation_states, run_episode
+from peginhole.sim.scripted import ScriptedController
 
 DOWN = np.array([0.0, 0.0, -0.001, 0.0, 0.0, 0.0])
 

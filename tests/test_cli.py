@@ -16,6 +16,10 @@ STAGES = {
     "demos": ["--out", "--params"],
     "transforms": ["--raw", "--out", "--params"],
     "features": ["--poses", "--out"],
+    "align": ["--features", "--out", "--params"],
+    "models": ["--aligned", "--out", "--params"],
+    "model-figures": ["--aligned", "--models", "--out", "--params"],
+    "check": ["--features", "--out", "--reading", "--params"],
 }
 
 
@@ -30,7 +34,7 @@ def test_top_level_help_lists_every_stage():
 def test_stage_help_describes_every_option(stage):
     result = CliRunner().invoke(app, [stage, "--help"], terminal_width=200)
     assert result.exit_code == 0
-    assert f"Stage {stage}" in result.output
+    assert f"Stage {stage.replace('-', '_')}" in result.output
     for option in STAGES[stage]:
         assert option in result.output
 
@@ -44,6 +48,12 @@ def test_user_error_is_one_line_without_traceback(tmp_path):
     assert "Traceback" not in result.output
     assert "demos.n_demos: expected an integer in [2, 10000]" in result.output
     assert not (tmp_path / "raw").exists()
+
+
+def test_bad_option_value_is_one_line(tmp_path):
+    result = CliRunner().invoke(app, ["check", "--reading", "paper"])
+    assert result.exit_code == 2
+    assert "--reading: value: expected default, literal or both, found 'paper'" in result.output
 
 
 def test_console_entry_point_runs_as_module():
