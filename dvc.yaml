@@ -127,3 +127,52 @@ stages:
     metrics:
       - reports/kinematic_check.json:
           cache: false
+
+  augment:
+    cmd: PYTHONPATH=src python -m peginhole augment --params params.yaml --models models --poses data/poses/poses.parquet --out data/bc
+    deps:
+      - src/peginhole/stages/augment.py
+      - src/peginhole/bc/datasets.py
+      - src/peginhole/skill
+      - src/peginhole/control
+      - models/geometric.npz
+      - models/geometric.json
+      - models/cartesian.npz
+      - models/cartesian.json
+      - data/poses/poses.parquet
+    params:
+      - base.seed
+      - task_space
+      - augment
+      - method
+      - control
+      - check.depth_tolerance_m
+      - parts.depth_m
+      - demos.rate_hz
+      - sim.substeps
+      - sim.time_step_s
+    outs:
+      - data/bc/exp_1.parquet
+      - data/bc/exp_2.parquet
+      - data/bc/exp_3.parquet
+
+  train:
+    foreach: [exp_1, exp_2, exp_3]
+    do:
+      cmd: PYTHONPATH=src python -m peginhole train --params params.yaml --dataset data/bc/${item}.parquet --out models/policies/${item}
+      deps:
+        - src/peginhole/stages/train.py
+        - src/peginhole/bc/policy.py
+        - data/bc/${item}.parquet
+      params:
+        - base.seed
+        - train
+      outs:
+        - models/policies/${item}/weights.pt
+        - models/policies/${item}/policy.pt
+        - models/policies/${item}/policy.json
+      plots:
+        - models/policies/${item}/curve.csv:
+            cache: false
+            x: epoch
+            y: val_loss

@@ -110,3 +110,20 @@ sim:                        # PyBullet environment (README, Simulation: the numb
   workspace_lateral_m: 0.06
   workspace_height_m: 0.1
   fault_penetration_m: 0.002  # contact penetration that counts as a physics fault
+
+augment:                    # EXP_1 / EXP_2 knowledge datasets (EXP_3 uses the demonstrations)
+  n_starts: 400             # seeded task-space start states, rolled out in closed loop
+  max_steps: 150
+  noisy_copies: 1           # perturbed copies per visited state, labelled at the copy
+  noise_pos_m: 0.0005
+  noise_rot_rad: 0.005
+
+train:                      # BC MLP (SPEC §4); deterministic on the CPU for base.seed
+  hidden_layers: 6
+  hidden_units: 100
+  learning_rate: 0.001
+  batch_size: 512
+  max_epochs: 100
+  patience: 15              # early stopping on the validation loss
+  val_fraction: 0.1
+  threads: 2

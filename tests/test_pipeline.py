@@ -23,8 +23,11 @@ from conftest import REPO
 pytestmark = pytest.mark.pipeline
 
 SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0},
-         "align": {"n_points": 60}, "models": {"n_basis": 8}, "check": {"n_states": 20}}
-STAGES = ("demos", "transforms", "features", "align", "models", "model_figures", "check")
+         "align": {"n_points": 60}, "models": {"n_basis": 8}, "check": {"n_states": 20},
+         "augment": {"n_starts": 10, "max_steps": 60},
+         "train": {"max_epochs": 3, "patience": 2, "batch_size": 128}}
+STAGES = ("demos", "transforms", "features", "align", "models", "model_figures", "check",
+          "augment", "train@exp_1", "train@exp_2", "train@exp_3")
 
 
 def _env() -> dict[str, str]:
@@ -97,7 +100,13 @@ def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     downstream = set(STAGES) - {"demos"}
     assert _ran(_run(repo, "dvc", "repro")) == downstream
     _set_params(repo, {"models": {"l_thre": 0.8}})
-    assert _ran(_run(repo, "dvc", "repro")) == {"models", "model_figures", "check"}
+    # the naive EXP_3 set does not depend on the models: its dataset is unchanged, so
+    # DVC does not retrain it
+    model_downstream = {"models", "model_figures", "check", "augment", "train@exp_1",
+                        "train@exp_2"}
+    assert _ran(_run(repo, "dvc", "repro")) == model_downstream
+    _set_params(repo, {"train": {"max_epochs": 2}})
+    assert _ran(_run(repo, "dvc", "repro")) == {"train@exp_1", "train@exp_2", "train@exp_3"}
     _set_params(repo, {"demos": {"n_demos": 4}})
     status = _run(repo, "dvc", "status")
     assert "demos" in status

@@ -206,6 +206,47 @@ def check(
                        f"  ({m['n_states']} states, {m['n_stages']} stages)")
 
 
+@app.command()
+@_stage
+def augment(
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the skill models.")
+                          ] = Path("models"),
+    poses: Annotated[Path, typer.Option(help="poses.parquet (for the naive EXP_3 set).")] = Path(
+        "data/poses/poses.parquet"),
+    out: Annotated[Path, typer.Option(help="Folder for exp_1/2/3.parquet.")] = Path("data/bc"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage augment: BC datasets EXP_1 (geometric ProMP), EXP_2 (Cartesian), EXP_3 (naive).
+
+    Knowledge actions along closed-loop roll-outs from augment.n_starts seeded
+    task-space states (plus augment.noisy_copies perturbed copies); the naive set pairs
+    each demonstration state with its increment at the control rate.
+    """
+    from peginhole.config import load_params
+    from peginhole.stages.augment import run_augment
+
+    run_augment(load_params(params), models_dir, poses, out)
+
+
+@app.command()
+@_stage
+def train(
+    dataset: Annotated[Path, typer.Option(help="A BC dataset (stage augment).")] = Path(
+        "data/bc/exp_1.parquet"),
+    out: Annotated[Path, typer.Option(help="Folder for the policy files.")] = Path(
+        "models/policies/exp_1"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage train: the BC MLP (6 x 100, standardised, MSE, Adam, early stopping).
+
+    Writes weights.pt, policy.pt (TorchScript), policy.json and curve.csv.
+    """
+    from peginhole.config import load_params
+    from peginhole.stages.train import run_train
+
+    run_train(load_params(params), dataset, out)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -347,6 +347,45 @@ class SimParams:
 
 
 @dataclass(frozen=True)
+class AugmentParams:
+    """Knowledge datasets: closed-loop roll-outs of the knowledge action (SPEC §4)."""
+
+    n_starts: int = 400
+    max_steps: int = 150
+    noisy_copies: int = 1
+    noise_pos_m: float = 0.0005
+    noise_rot_rad: float = 0.005
+
+    def __post_init__(self) -> None:
+        _check(self, "n_starts", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "max_steps", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "noisy_copies", lambda v: isinstance(v, int) and v >= 0, "an integer >= 0")
+        _check(self, "noise_pos_m", _non_negative, "a standard deviation >= 0 m")
+        _check(self, "noise_rot_rad", _non_negative, "a standard deviation >= 0 rad")
+
+
+@dataclass(frozen=True)
+class TrainParams:
+    """The BC MLP and its training (SPEC §4: 6 layers of 100 units)."""
+
+    hidden_layers: int = 6
+    hidden_units: int = 100
+    learning_rate: float = 1e-3
+    batch_size: int = 512
+    max_epochs: int = 100
+    patience: int = 15
+    val_fraction: float = 0.1
+    threads: int = 2
+
+    def __post_init__(self) -> None:
+        for key in ("hidden_layers", "hidden_units", "batch_size", "max_epochs", "patience",
+                    "threads"):
+            _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "learning_rate", lambda v: 0 < v < 1, "a learning rate in (0, 1)")
+        _check(self, "val_fraction", lambda v: 0 < v < 0.5, "a fraction in (0, 0.5)")
+
+
+@dataclass(frozen=True)
 class Params:
     """All sections of ``params.yaml``."""
 
@@ -361,6 +400,8 @@ class Params:
     control: ControlParams = field(default_factory=ControlParams)
     check: CheckParams = field(default_factory=CheckParams)
     sim: SimParams = field(default_factory=SimParams)
+    augment: AugmentParams = field(default_factory=AugmentParams)
+    train: TrainParams = field(default_factory=TrainParams)
 
 
 def _coerce(section: str, key: str, value: Any, hint: Any, source: Path) -> Any:

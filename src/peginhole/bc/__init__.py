@@ -1,0 +1,1 @@
+"""Behavioural cloning: augmented datasets and the MLP policy (SPEC §4)."""
