@@ -32,6 +32,7 @@ from peginhole.maths.features import geometric_features, inverse_geometric_featu
 from peginhole.stages.demos import run_demos
 from peginhole.stages.features import run_features
 from peginhole.stages.transforms import run_transforms
+from peginhole.task_space import tilt_of
 
 
 def _errors(raw: Path, poses: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -97,7 +98,7 @@ def main() -> None:
         truth = pd.read_parquet(tmp / "raw" / "truth.parquet")
         R = Rotation.from_quat(truth[list(schemas.PEG_POSE[3:])].to_numpy(copy=True)).as_matrix()
         p = truth[list(schemas.PEG_POSE[:3])].to_numpy()
-        true_end = truth.assign(x=np.hypot(p[:, 0], p[:, 1]), tilt=np.arccos(-R[:, 2, 2]))
+        true_end = truth.assign(x=np.hypot(p[:, 0], p[:, 1]), tilt=tilt_of(R))
         end = true_end.groupby("demo").tail(last).groupby("demo")[["x", "tilt"]].mean()
         print(f"  truth:      x {1e3 * end.x.min():.3f}-{1e3 * end.x.max():.3f} mm, "
               f"beta {np.degrees(end.tilt.min()):.3f}-{np.degrees(end.tilt.max()):.3f} deg")

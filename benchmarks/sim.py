@@ -12,7 +12,7 @@ Prints:
   two generalisation runs);
 * a headless rendered frame, saved as PNG.
 
-Usage: ``python benchmarks/sim.py [--episodes 60] [--frame benchmarks/output/sim_frame.png]``
+Usage: ``python benchmarks/sim.py [--episodes 200] [--frame benchmarks/output/sim_frame.png]``
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ def worst_case(env: PegInHoleEnv) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=60)
+    parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--frame", type=Path, default=Path("benchmarks/output/sim_frame.png"))
     args = parser.parse_args()
     params = Params()
