@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 import pytest
 from gymnasium.utils.env_checker import check_env
 from scipy.spatial.transform import Rotation
@@ -12,7 +13,7 @@ import peginhole  # noqa: F401  (registers PegInHole-v0)
 from peginhole.config import Params, PartsParams
 from peginhole.parts import penetration
 from peginhole.sim.env import PegInHoleEnv
-from peginhole.sim.runner import evaluate, evaluation_states
+from peginhole.sim.runner import evaluate, evaluation_states, write_results
 from peginhole.sim.scripted import ScriptedController
 from peginhole.task_space import R_ALIGNED, policy_state
 
@@ -127,7 +128,7 @@ def test_rigidly_tilted_peg_jams_near_the_geometric_prediction(env):
     assert worst <= WALL_TOLERANCE_M
 
 
-def test_runner_results_do_not_depend_on_worker_count():
+def test_runner_results_do_not_depend_on_worker_count(tmp_path):
     states = evaluation_states(Params().base.seed, 6, Params().task_space)
     one, traj1 = evaluate(ScriptedController(), states, workers=1, trajectories=True,
                           progress=False, chunk=2)
@@ -136,6 +137,9 @@ def test_runner_results_do_not_depend_on_worker_count():
     assert one.equals(two)
     assert traj1.equals(traj2)
     assert list(one.state_id) == list(range(6))
+    write_results(tmp_path / "eval", one, traj1)
+    assert pd.read_parquet(tmp_path / "eval" / "episodes.parquet").equals(one)
+    assert pd.read_parquet(tmp_path / "eval" / "trajectories.parquet").equals(traj1)
 
 
 @pytest.mark.parametrize("diameter", [0.02, 0.015, 0.01])

@@ -13,12 +13,14 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from peginhole.artifacts import atomic_files, write_table
 from peginhole.config import TaskSpaceParams
 from peginhole.seeding import rng_for
 from peginhole.task_space import peg_pose, policy_state, sample_task_space
@@ -123,3 +125,12 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
                             columns=list(TRAJECTORY_COLUMNS))
         traj = traj.sort_values(["state_id", "step"], ignore_index=True)
     return episodes, traj
+
+
+def write_results(folder: Path, episodes: pd.DataFrame,
+                  trajectories: pd.DataFrame | None = None) -> None:
+    """Write ``episodes.parquet`` (and ``trajectories.parquet``) into ``folder`` atomically."""
+    with atomic_files(folder) as tmp:
+        write_table(episodes, tmp / "episodes.parquet")
+        if trajectories is not None:
+            write_table(trajectories, tmp / "trajectories.parquet")
