@@ -129,7 +129,7 @@ stages:
           cache: false
 
   augment:
-    cmd: PYTHONPATH=src python -m peginhole augment --params params.yaml --models models --poses data/poses/poses.parquet --out data/bc
+    cmd: PYTHONPATH=src python -m peginhole augment --params params.yaml --models models --poses data/poses/poses.parquet --features data/features --out data/bc
     deps:
       - src/peginhole/stages/augment.py
       - src/peginhole/bc/datasets.py
@@ -140,10 +140,13 @@ stages:
       - models/cartesian.npz
       - models/cartesian.json
       - data/poses/poses.parquet
+      - data/features/geometric.parquet
     params:
       - base.seed
       - task_space
       - augment
+      - align
+      - models
       - method
       - control
       - check.depth_tolerance_m
@@ -155,9 +158,10 @@ stages:
       - data/bc/exp_1.parquet
       - data/bc/exp_2.parquet
       - data/bc/exp_3.parquet
+      - data/bc/exp_1_literal.parquet
 
   train:
-    foreach: [exp_1, exp_2, exp_3]
+    foreach: [exp_1, exp_2, exp_3, exp_1_literal]
     do:
       cmd: PYTHONPATH=src python -m peginhole train --params params.yaml --dataset data/bc/${item}.parquet --out models/policies/${item}
       deps:
@@ -176,3 +180,69 @@ stages:
             cache: false
             x: epoch
             y: val_loss
+
+  evaluate:
+    foreach:
+      exp_1: {controller: policy, source: models/policies/exp_1/weights.pt, representation: geometric, diameter: 0.02, reading: default}
+      exp_2: {controller: policy, source: models/policies/exp_2/weights.pt, representation: cartesian, diameter: 0.02, reading: default}
+      exp_3: {controller: policy, source: models/policies/exp_3/weights.pt, representation: geometric, diameter: 0.02, reading: default}
+      exp_4: {controller: knowledge, source: models/geometric.npz, representation: geometric, diameter: 0.02, reading: default}
+      exp_5: {controller: knowledge, source: models/cartesian.npz, representation: cartesian, diameter: 0.02, reading: default}
+      gen_1: {controller: policy, source: models/policies/exp_1/weights.pt, representation: geometric, diameter: 0.01, reading: default}
+      gen_2: {controller: policy, source: models/policies/exp_1/weights.pt, representation: geometric, diameter: 0.015, reading: default}
+      exp_1_literal: {controller: policy, source: models/policies/exp_1_literal/weights.pt, representation: geometric, diameter: 0.02, reading: literal}
+      exp_4_literal: {controller: knowledge, source: data/features/geometric.parquet, representation: geometric, diameter: 0.02, reading: literal}
+    do:
+      cmd: >-
+        PYTHONPATH=src python -m peginhole evaluate --params params.yaml --name ${key}
+        --controller ${item.controller} --source ${item.source}
+        --representation ${item.representation} --diameter ${item.diameter}
+        --reading ${item.reading} --out data/eval/${key} --metrics reports/eval/${key}.json
+      deps:
+        - src/peginhole/stages/evaluate.py
+        - src/peginhole/sim
+        - src/peginhole/control
+        - src/peginhole/bc/policy.py
+        - ${item.source}
+      params:
+        - base.seed
+        - task_space
+        - parts
+        - sim
+        - control
+        - eval
+        - method
+        - align
+        - models
+      outs:
+        - data/eval/${key}/episodes.parquet
+        - data/eval/${key}/trajectories.parquet
+      metrics:
+        - reports/eval/${key}.json:
+            cache: false
+
+  report:
+    cmd: PYTHONPATH=src python -m peginhole report --params params.yaml --metrics reports/eval --evaluations data/eval --figures reports/figures --out reports
+    deps:
+      - src/peginhole/stages/report.py
+      - src/peginhole/reporting/report.py
+      - reports/eval
+      - data/eval
+      - reports/figures/aligned_geometric.png
+    params:
+      - base.seed
+    outs:
+      - reports/report.md:
+          cache: false
+      - reports/report.html:
+          cache: false
+    metrics:
+      - reports/success_table.json:
+          cache: false
+    plots:
+      - reports/figures/evaluation/success_rates.png:
+          cache: false
+      - reports/figures/evaluation/rollouts.png:
+          cache: false
+      - reports/figures/evaluation/rollouts_generalisation.png:
+          cache: false

@@ -110,6 +110,7 @@ sim:                        # PyBullet environment (README, Simulation: the numb
   workspace_lateral_m: 0.06
   workspace_height_m: 0.1
   fault_penetration_m: 0.002  # contact penetration that counts as a physics fault
+  jam_steps: 25             # in contact without getting deeper for this many steps: a jam
 
 augment:                    # EXP_1 / EXP_2 knowledge datasets (EXP_3 uses the demonstrations)
   n_starts: 400             # seeded task-space start states, rolled out in closed loop
@@ -127,3 +128,7 @@ train:                      # BC MLP (SPEC §4); deterministic on the CPU for ba
   patience: 15              # early stopping on the validation loss
   val_fraction: 0.1
   threads: 2
+
+eval:                       # PyBullet evaluation of EXP_1..EXP_5, Gen_1, Gen_2
+  n_episodes: 500           # the paper's 500, the same seeded states for every experiment
+  workers: 0                # worker processes, 0: all cores

@@ -213,19 +213,23 @@ def augment(
                           ] = Path("models"),
     poses: Annotated[Path, typer.Option(help="poses.parquet (for the naive EXP_3 set).")] = Path(
         "data/poses/poses.parquet"),
-    out: Annotated[Path, typer.Option(help="Folder for exp_1/2/3.parquet.")] = Path("data/bc"),
+    features: Annotated[Path, typer.Option(help="Folder of the feature tables (for the "
+                                                "literal-reading dataset).")] = Path(
+        "data/features"),
+    out: Annotated[Path, typer.Option(help="Folder for the datasets.")] = Path("data/bc"),
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Stage augment: BC datasets EXP_1 (geometric ProMP), EXP_2 (Cartesian), EXP_3 (naive).
 
     Knowledge actions along closed-loop roll-outs from augment.n_starts seeded
     task-space states (plus augment.noisy_copies perturbed copies); the naive set pairs
-    each demonstration state with its increment at the control rate.
+    each demonstration state with its increment at the control rate; exp_1_literal
+    uses the paper-literal reading.
     """
     from peginhole.config import load_params
     from peginhole.stages.augment import run_augment
 
-    run_augment(load_params(params), models_dir, poses, out)
+    run_augment(load_params(params), models_dir, poses, features, out)
 
 
 @app.command()
@@ -245,6 +249,57 @@ def train(
     from peginhole.stages.train import run_train
 
     run_train(load_params(params), dataset, out)
+
+
+@app.command("evaluate")
+@_stage
+def evaluate_cmd(
+    name: Annotated[str, typer.Option(help="Experiment name (exp_1 ... gen_2).")] = "exp_1",
+    controller: Annotated[str, typer.Option(help="policy (BC) or knowledge (ProMP alone).")
+                          ] = "policy",
+    source: Annotated[Path, typer.Option(help="Policy folder; or, for knowledge, the model "
+                                              "(models/<rep>.npz) or with --reading literal "
+                                              "the feature table.")] = Path(
+        "models/policies/exp_1"),
+    representation: Annotated[str, typer.Option(help="geometric or cartesian (knowledge "
+                                                     "controllers).")] = "geometric",
+    diameter: Annotated[float, typer.Option(help="Peg diameter, m.")] = 0.02,
+    reading: Annotated[str, typer.Option(help="default or literal (SPEC 4a).")] = "default",
+    out: Annotated[Path, typer.Option(help="Folder for episodes/trajectories.parquet.")] = Path(
+        "data/eval/exp_1"),
+    metrics: Annotated[Path, typer.Option(help="Metrics JSON to write.")] = Path(
+        "reports/eval/exp_1.json"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage evaluate: PyBullet roll-outs of one experiment on eval.n_episodes seeded states.
+
+    Writes per-episode results and trajectories (Parquet) and a metrics JSON: success
+    rate, 95% Wilson interval, mean steps to success, failure reasons.
+    """
+    from peginhole.config import load_params
+    from peginhole.stages.evaluate import run_evaluate
+
+    run_evaluate(load_params(params), name, controller, source, representation, diameter,
+                 reading, out, metrics)
+
+
+@app.command()
+@_stage
+def report(
+    metrics: Annotated[Path, typer.Option(help="Folder of the metrics JSONs.")] = Path(
+        "reports/eval"),
+    evaluations: Annotated[Path, typer.Option(help="Folder of the evaluation results.")] = Path(
+        "data/eval"),
+    figures: Annotated[Path, typer.Option(help="Folder of the model figures.")] = Path(
+        "reports/figures"),
+    out: Annotated[Path, typer.Option(help="Report folder.")] = Path("reports"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Stage report: report.md and report.html with the success table and the figures."""
+    from peginhole.config import load_params
+    from peginhole.stages.report import run_report
+
+    run_report(load_params(params), metrics, evaluations, figures, out)
 
 
 def main() -> None:

@@ -332,10 +332,11 @@ class SimParams:
     workspace_lateral_m: float = 0.06
     workspace_height_m: float = 0.1
     fault_penetration_m: float = 0.002
+    jam_steps: int = 25
 
     def __post_init__(self) -> None:
         _check(self, "time_step_s", lambda v: 1e-5 <= v <= 0.01, "a time step in [1e-5, 0.01] s")
-        for key in ("substeps", "solver_iterations", "ik_iterations", "max_steps"):
+        for key in ("substeps", "solver_iterations", "ik_iterations", "max_steps", "jam_steps"):
             _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
         _check(self, "contact_erp", lambda v: 0 < v <= 1, "an ERP in (0, 1]")
         _check(self, "friction", _non_negative, "a friction coefficient >= 0")
@@ -386,6 +387,19 @@ class TrainParams:
 
 
 @dataclass(frozen=True)
+class EvalParams:
+    """Evaluation in PyBullet: episodes per experiment and worker processes (0: all cores)."""
+
+    n_episodes: int = 500
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        _check(self, "n_episodes", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "workers", lambda v: isinstance(v, int) and v >= 0,
+               "an integer >= 0 (0: all cores)")
+
+
+@dataclass(frozen=True)
 class Params:
     """All sections of ``params.yaml``."""
 
@@ -402,6 +416,7 @@ class Params:
     sim: SimParams = field(default_factory=SimParams)
     augment: AugmentParams = field(default_factory=AugmentParams)
     train: TrainParams = field(default_factory=TrainParams)
+    eval: EvalParams = field(default_factory=EvalParams)
 
 
 def _coerce(section: str, key: str, value: Any, hint: Any, source: Path) -> Any:

@@ -14,8 +14,10 @@ Action
     joints to the IK solution over the first three quarters of them.
 Episode end
     terminated on success (tip within ``sim.success_tolerance_m`` of the mating
-    depth), IK failure, leaving the workspace or a physics fault; truncated after
-    ``sim.max_steps`` steps, as a jam (the tip inside the bore and stuck) or a timeout.
+    depth), IK failure, leaving the workspace or a physics fault; truncated as a jam
+    when the peg has been in contact for ``sim.jam_steps`` steps without getting
+    0.1 mm deeper, or after ``sim.max_steps`` steps (a timeout, or a jam if the tip is
+    inside the bore and stuck).
 Reward
     1 on the step that succeeds, 0 otherwise.
 Info
@@ -119,6 +121,7 @@ class PegInHoleEnv(gym.Env):
         self._peak_force = 0.0
         self._max_penetration = 0.0
         self._history: list[float] = []
+        self._deepest, self._stalled = 0.0, 0
 
     # ---- world ----
 
@@ -236,6 +239,7 @@ class PegInHoleEnv(gym.Env):
         self._peak_force = 0.0
         self._max_penetration = 0.0
         self._history = [float(p[2])]
+        self._deepest, self._stalled = float(p[2]), 0
         return self._observation(), self._info()
 
     def step(self, action):
@@ -259,6 +263,10 @@ class PegInHoleEnv(gym.Env):
         self._max_penetration = max(self._max_penetration, penetration)
         R1, p1 = self.peg_pose()
         self._history.append(float(p1[2]))
+        if p1[2] < self._deepest - JAM_PROGRESS_M:
+            self._deepest, self._stalled = float(p1[2]), 0
+        elif force > 0.0:
+            self._stalled += 1
         fault = not (np.all(np.isfinite(p1)) and np.all(np.isfinite(R1))) or (
             penetration > self.sim.fault_penetration_m)
         info = self._info()
@@ -273,8 +281,11 @@ class PegInHoleEnv(gym.Env):
         elif penetration == 0.0 and (np.linalg.norm(p1 - p_t[0]) > self.sim.ik_error_m):
             failure = "IK failure"
         terminated = info["success"] or failure is not None
-        truncated = not terminated and self._steps >= self.sim.max_steps
-        if truncated:
+        jammed = not terminated and self._stalled >= self.sim.jam_steps
+        truncated = not terminated and (jammed or self._steps >= self.sim.max_steps)
+        if jammed:
+            failure = "jam"
+        elif truncated:
             recent = self._history[-JAM_WINDOW:]
             stuck = max(recent) - min(recent) < JAM_PROGRESS_M
             failure = "jam" if (info["depth"] > JAM_MIN_DEPTH_M and stuck) else "timeout"
