@@ -7,11 +7,13 @@ run the code of the copy they run in (as ``dvc exp run --queue`` workspaces need
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -25,9 +27,17 @@ pytestmark = pytest.mark.pipeline
 SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0},
          "align": {"n_points": 60}, "models": {"n_basis": 8}, "check": {"n_states": 20},
          "augment": {"n_starts": 10, "max_steps": 60},
-         "train": {"max_epochs": 3, "patience": 2, "batch_size": 128}}
+         "train": {"max_epochs": 3, "patience": 2, "batch_size": 128},
+         "eval": {"n_episodes": 3, "workers": 2}}
+TRAINED = ("exp_1", "exp_2", "exp_3", "exp_1_literal")
+EVALUATED = ("exp_1", "exp_2", "exp_3", "exp_4", "exp_5", "gen_1", "gen_2", "exp_1_literal",
+             "exp_4_literal")
+TRAIN = {f"train@{t}" for t in TRAINED}
+EVALUATE = {f"evaluate@{e}" for e in EVALUATED}
 STAGES = ("demos", "transforms", "features", "align", "models", "model_figures", "check",
-          "augment", "train@exp_1", "train@exp_2", "train@exp_3")
+          "augment", *sorted(TRAIN), *sorted(EVALUATE), "report")
+POLICY_EVALUATIONS = {f"evaluate@{e}" for e in ("exp_1", "exp_2", "exp_3", "gen_1", "gen_2",
+                                                 "exp_1_literal")}
 
 
 def _env() -> dict[str, str]:
@@ -101,12 +111,18 @@ def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     assert _ran(_run(repo, "dvc", "repro")) == downstream
     _set_params(repo, {"models": {"l_thre": 0.8}})
     # the naive EXP_3 set does not depend on the models: its dataset is unchanged, so
-    # DVC does not retrain it
+    # DVC does not retrain it (its evaluation shares the models params of the template)
     model_downstream = {"models", "model_figures", "check", "augment", "train@exp_1",
-                        "train@exp_2"}
+                        "train@exp_2", "train@exp_1_literal", *EVALUATE, "report"}
     assert _ran(_run(repo, "dvc", "repro")) == model_downstream
     _set_params(repo, {"train": {"max_epochs": 2}})
-    assert _ran(_run(repo, "dvc", "repro")) == {"train@exp_1", "train@exp_2", "train@exp_3"}
+    assert _ran(_run(repo, "dvc", "repro")) == TRAIN | POLICY_EVALUATIONS | {"report"}
+    _set_params(repo, {"eval": {"n_episodes": 4}})
+    assert _ran(_run(repo, "dvc", "repro")) == EVALUATE | {"report"}
+    table = json.loads((repo / "reports" / "success_table.json").read_text())
+    assert set(table) == set(EVALUATED)
+    assert all(m["n_episodes"] == 4 for m in table.values())
+    assert (repo / "reports" / "report.md").read_text().count("| EXP_") >= 7
     _set_params(repo, {"demos": {"n_demos": 4}})
     status = _run(repo, "dvc", "status")
     assert "demos" in status
@@ -126,3 +142,32 @@ def test_stage_commands_import_the_code_of_their_own_copy(repo):
     finally:
         stage.write_text(original)
         (repo / "ran-copy-code").unlink(missing_ok=True)
+
+
+def test_exp_run_and_queue_run_their_own_code(repo):
+    """``dvc exp run -S`` works, and a queued experiment runs the code it was queued with."""
+    _run(repo, "dvc", "repro")
+    out = _run(repo, "dvc", "exp", "run", "-S", "eval.n_episodes=2")
+    assert "evaluate@exp_1" in out
+    assert json.loads((repo / "reports" / "eval" / "exp_1.json").read_text())["n_episodes"] == 2
+    report = repo / "src" / "peginhole" / "stages" / "report.py"
+    original = report.read_text()
+    marker = 'table["queued_code_marker"] = {"success_rate": 1.0}\n'
+    report.write_text(original.replace("    with atomic_file(out / \"success_table.json\")",
+                                       "    " + marker + "    with atomic_file(out / "
+                                       "\"success_table.json\")"))
+    assert "queued_code_marker" in report.read_text()
+    _run(repo, "dvc", "exp", "run", "--queue", "-S", "eval.n_episodes=1")
+    report.write_text(original)  # the workspace is back; the queued copy keeps the marker
+    _run(repo, "dvc", "queue", "start")
+    deadline = time.monotonic() + 900
+    while time.monotonic() < deadline:
+        status = _run(repo, "dvc", "queue", "status")
+        if "Queued" not in status and "Running" not in status:
+            break
+        time.sleep(3)
+    assert "Success" in status, status
+    shown = _run(repo, "dvc", "exp", "show", "--json")
+    assert "queued_code_marker" in shown
+    workspace = json.loads((repo / "reports" / "success_table.json").read_text())
+    assert "queued_code_marker" not in workspace

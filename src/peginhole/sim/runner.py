@@ -97,7 +97,8 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
     workers = workers or os.cpu_count() or 1
     items = list(enumerate(np.asarray(states, dtype=float)))
     chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
-    bar = tqdm(total=len(items), disable=not progress, file=sys.stderr, unit="episode")
+    bar = tqdm(total=len(items), disable=not progress, file=sys.stderr, unit="episode",
+               mininterval=0.5 if sys.stderr.isatty() else 30.0)
     results = []
     if workers == 1:
         _init_worker(controller, env_kwargs)
