@@ -20,6 +20,11 @@ STAGES = {
     "models": ["--aligned", "--out", "--params"],
     "model-figures": ["--aligned", "--models", "--out", "--params"],
     "check": ["--features", "--out", "--reading", "--params"],
+    "augment": ["--models", "--poses", "--features", "--out", "--params"],
+    "train": ["--dataset", "--out", "--params"],
+    "evaluate": ["--name", "--controller", "--source", "--representation", "--diameter",
+                 "--reading", "--out", "--metrics", "--params"],
+    "report": ["--metrics", "--evaluations", "--figures", "--out", "--params"],
 }
 
 

@@ -251,9 +251,9 @@ def train(
     run_train(load_params(params), dataset, out)
 
 
-@app.command("evaluate")
+@app.command()
 @_stage
-def evaluate_cmd(
+def evaluate(
     name: Annotated[str, typer.Option(help="Experiment name (exp_1 ... gen_2).")] = "exp_1",
     controller: Annotated[str, typer.Option(help="policy (BC) or knowledge (ProMP alone).")
                           ] = "policy",
