@@ -34,12 +34,12 @@ def bc_dir(raw_dir, params, tmp_path):
     run_align(params, tmp_path / "features", tmp_path / "aligned")
     run_models(params, tmp_path / "aligned", tmp_path / "models")
     run_augment(params, tmp_path / "models", tmp_path / "poses" / "poses.parquet",
-                tmp_path / "bc")
+                tmp_path / "features", tmp_path / "bc")
     return tmp_path
 
 
 def test_datasets(bc_dir, params):
-    for name in ("exp_1", "exp_2", "exp_3"):
+    for name in ("exp_1", "exp_2", "exp_3", "exp_1_literal"):
         df = pd.read_parquet(bc_dir / "bc" / f"{name}.parquet")
         assert list(df.columns) == ["start_id", "step", "copy", *STATE_COLUMNS, *ACTION_COLUMNS]
         a = df[list(ACTION_COLUMNS)].to_numpy()
