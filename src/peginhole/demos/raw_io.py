@@ -8,6 +8,7 @@ cell (NaN) means the marker was not seen in that frame.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -89,32 +90,77 @@ def read_raw_demo(path: Path, bodies: dict[str, RigidBody]) -> RawDemo:
             raise InputError(path, f"column {col!r}, row {row}", "a number",
                              repr(df[col].iloc[row]))
     time = numeric["time"].to_numpy(dtype=float)
+    markers = {name: numeric[body.columns()].to_numpy(dtype=float, copy=True)
+               .reshape(len(time), -1, 3) for name, body in bodies.items()}
+    return validate_raw_demo(path, path.stem, time, markers, bodies)
+
+
+def _csv_body_field(name: str) -> str:
+    return f"columns {name}_*"
+
+
+def validate_raw_demo(
+    source: str | Path,
+    name: str,
+    time: np.ndarray,
+    markers: dict[str, np.ndarray],
+    bodies: dict[str, RigidBody],
+    time_field: str = "column 'time'",
+    body_field: Callable[[str], str] = _csv_body_field,
+) -> RawDemo:
+    """Check one demonstration against the rigid-body definitions; return it as a RawDemo.
+
+    The checks every raw demonstration passes, whichever file it came from: at least 2
+    frames, finite and strictly increasing timestamps, and per body some finite
+    reading, coordinates in metres and a marker spacing matching the definition.
+
+    Parameters
+    ----------
+    source : the file the data came from (named in the errors).
+    name : the demonstration's name.
+    time : (F,) capture time, s.
+    markers : ``{body: (F, M, 3)}`` marker positions, m, in the marker order of
+        ``bodies``; readings with a non-finite coordinate become NaN (unseen) in the
+        returned copy.
+    time_field, body_field : how the errors name the timestamps (followed by
+        ``", row N"``) and the readings of a body.
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` and the field.
+    """
+    time = np.asarray(time, dtype=float)
     if len(time) < 2:
-        raise InputError(path, "rows", "at least 2 frames", str(len(time)))
+        raise InputError(source, "rows", "at least 2 frames", str(len(time)))
     if not np.all(np.isfinite(time)):
         row = int(np.flatnonzero(~np.isfinite(time))[0])
-        raise InputError(path, f"column 'time', row {row}", "a finite timestamp", "NaN")
+        raise InputError(source, f"{time_field}, row {row}", "a finite timestamp", "NaN")
     step = np.diff(time)
     if np.any(step <= 0):
         row = int(np.flatnonzero(step <= 0)[0]) + 1
-        raise InputError(path, f"column 'time', row {row}",
+        raise InputError(source, f"{time_field}, row {row}",
                          f"timestamps increasing (after {time[row - 1]!r})", repr(time[row]))
-    markers = {}
-    for name, body in bodies.items():
-        m = numeric[body.columns()].to_numpy(dtype=float, copy=True).reshape(len(time), -1, 3)
+    checked = {}
+    for body_name, body in bodies.items():
+        m = np.array(markers[body_name], dtype=float)
+        if m.shape != (len(time), len(body.marker_names), 3):
+            raise InputError(source, body_field(body_name),
+                             f"readings of shape {(len(time), len(body.marker_names), 3)}",
+                             f"shape {m.shape}")
         m[~np.all(np.isfinite(m), axis=2)] = np.nan
         if np.all(np.isnan(m)):
-            raise InputError(path, f"columns {name}_*", f"readings of the {name} markers",
-                             "no finite value")
+            raise InputError(source, body_field(body_name),
+                             f"readings of the {body_name} markers", "no finite value")
         ratio = _median_spacing(m) / _median_spacing(body.points)
         if MM_RATIO_RANGE[0] <= ratio <= MM_RATIO_RANGE[1]:
-            raise InputError(path, f"columns {name}_*",
+            raise InputError(source, body_field(body_name),
                              "marker coordinates in metres",
                              f"spacing {ratio:.0f} times the rigid-body definition "
                              "(millimetres?)")
         if abs(ratio - 1.0) > LAYOUT_TOLERANCE:
-            raise InputError(path, f"columns {name}_*",
+            raise InputError(source, body_field(body_name),
                              "marker spacing matching the rigid-body definition",
                              f"a median spacing {ratio:.3g} times the definition's")
-        markers[name] = m
-    return RawDemo(path.stem, time, markers)
+        checked[body_name] = m
+    return RawDemo(name, time, checked)
