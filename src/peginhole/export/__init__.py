@@ -1,0 +1,1 @@
+"""Exports of project artefacts to other tools' formats (LeRobot datasets)."""
