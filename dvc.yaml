@@ -1,14 +1,28 @@
 # Each stage runs the same `peginhole` sub-command a user can run by hand.
 # `PYTHONPATH=src python -m peginhole` imports the code of the copy the stage runs
 # in (also inside `dvc exp run --queue` workspaces), never an installed copy.
+# The tables of params.yaml (readings, datasets, experiments) are expanded with
+# foreach; tests/test_dvc_deps.py derives every stage's imports and checks that its
+# deps cover them.
 stages:
   demos:
-    cmd: PYTHONPATH=src python -m peginhole demos --params params.yaml --out data/raw
+    cmd: PYTHONPATH=src python -m peginhole --params params.yaml demos --out data/raw
     deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/cli.py
+      - src/peginhole/config.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/schemas.py
+      - src/peginhole/seeding.py
+      - src/peginhole/task_space.py
+      - src/peginhole/stages/__init__.py
       - src/peginhole/stages/demos.py
       - src/peginhole/demos
-      - src/peginhole/task_space.py
-      - src/peginhole/config.py
+      - src/peginhole/capture
+      - src/peginhole/maths
       - data/recordings
     params:
       - base.seed
@@ -19,14 +33,22 @@ stages:
       - data/raw
 
   transforms:
-    cmd: PYTHONPATH=src python -m peginhole transforms --params params.yaml --raw data/raw --out data/poses
+    cmd: PYTHONPATH=src python -m peginhole --params params.yaml transforms --raw data/raw --out data/poses
     deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/cli.py
+      - src/peginhole/config.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/schemas.py
+      - src/peginhole/stages/__init__.py
       - src/peginhole/stages/transforms.py
-      - src/peginhole/maths/rigid_fit.py
-      - src/peginhole/maths/se3.py
-      - src/peginhole/maths/gaps.py
+      - src/peginhole/demos/__init__.py
       - src/peginhole/demos/raw_io.py
       - src/peginhole/demos/rigid_bodies.py
+      - src/peginhole/maths
       - data/raw
     params:
       - transforms
@@ -36,201 +58,399 @@ stages:
           cache: false
 
   features:
-    cmd: PYTHONPATH=src python -m peginhole features --poses data/poses/poses.parquet --out data/features
+    cmd: PYTHONPATH=src python -m peginhole --params params.yaml features --poses data/poses/poses.parquet --out data/features
     deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/cli.py
+      - src/peginhole/config.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/schemas.py
+      - src/peginhole/stages/__init__.py
       - src/peginhole/stages/features.py
-      - src/peginhole/maths/features.py
-      - src/peginhole/maths/se3.py
+      - src/peginhole/maths
       - data/poses/poses.parquet
+    params:
+      - features
     outs:
       - data/features/geometric.parquet
       - data/features/cartesian.parquet
 
   align:
-    cmd: PYTHONPATH=src python -m peginhole align --params params.yaml --features data/features --out data/aligned
-    deps:
-      - src/peginhole/stages/align.py
-      - src/peginhole/skill/alignment.py
-      - src/peginhole/skill/build.py
-      - src/peginhole/maths/dtw.py
-      - data/features/geometric.parquet
-      - data/features/cartesian.parquet
-    params:
-      - align
-      - method.use_alpha
-    outs:
-      - data/aligned/geometric.parquet
-      - data/aligned/cartesian.parquet
-      - data/aligned/paths.parquet
-      - data/aligned/alignment.json:
-          cache: false
+    foreach: ${readings}
+    do:
+      cmd: PYTHONPATH=src python -m peginhole --params params.yaml align ${key} --features data/features --out data/aligned/${key}
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/align.py
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - data/features/geometric.parquet
+        - data/features/cartesian.parquet
+      params:
+        - align
+        - method
+        - readings.${key}
+      outs:
+        - data/aligned/${key}
 
   models:
-    cmd: PYTHONPATH=src python -m peginhole models --params params.yaml --aligned data/aligned --out models
-    deps:
-      - src/peginhole/stages/models.py
-      - src/peginhole/skill/model.py
-      - src/peginhole/maths/promp.py
-      - src/peginhole/maths/time_stages.py
-      - data/aligned/geometric.parquet
-      - data/aligned/cartesian.parquet
-    params:
-      - models
-      - method.use_alpha
-      - method.stage_cov_floor
-      - parts.depth_m
-    outs:
-      - models/geometric.npz
-      - models/geometric.json
-      - models/cartesian.npz
-      - models/cartesian.json
+    foreach: ${readings}
+    do:
+      cmd: PYTHONPATH=src python -m peginhole --params params.yaml models ${key} --aligned data/aligned/${key} --out models/${key}
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/models.py
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - data/aligned/${key}
+      params:
+        - models
+        - method
+        - readings.${key}
+        - parts.depth_m
+        - features.cartesian_rotation
+      outs:
+        - models/${key}
 
   model_figures:
-    cmd: PYTHONPATH=src python -m peginhole model-figures --params params.yaml --aligned data/aligned --models models --out reports/figures
-    deps:
-      - src/peginhole/stages/model_figures.py
-      - src/peginhole/reporting/figures.py
-      - data/aligned/geometric.parquet
-      - data/aligned/cartesian.parquet
-      - models/geometric.npz
-      - models/cartesian.npz
-    params:
-      - base.seed
-    plots:
-      - reports/figures/aligned_geometric.png:
-          cache: false
-      - reports/figures/aligned_cartesian.png:
-          cache: false
-      - reports/figures/promp_geometric.png:
-          cache: false
-      - reports/figures/promp_cartesian.png:
-          cache: false
+    foreach: ${readings}
+    do:
+      cmd: PYTHONPATH=src python -m peginhole --params params.yaml model-figures ${key} --aligned data/aligned/${key} --models models/${key} --out reports/figures/models/${key}
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/seeding.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/model_figures.py
+        - src/peginhole/reporting/__init__.py
+        - src/peginhole/reporting/figures.py
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - data/aligned/${key}
+        - models/${key}
+      params:
+        - base.seed
+        - models.n_basis
+      plots:
+        - reports/figures/models/${key}:
+            cache: false
 
   check:
-    cmd: PYTHONPATH=src python -m peginhole check --params params.yaml --features data/features --out reports/kinematic_check.json
-    deps:
-      - src/peginhole/stages/check.py
-      - src/peginhole/control
-      - src/peginhole/skill
-      - src/peginhole/maths
-      - data/features/geometric.parquet
-      - data/features/cartesian.parquet
-    params:
-      - base.seed
-      - parts.depth_m
-      - task_space
-      - method
-      - align
-      - models
-      - control
-      - check
-    metrics:
-      - reports/kinematic_check.json:
-          cache: false
+    foreach: ${readings}
+    do:
+      cmd: PYTHONPATH=src python -m peginhole --params params.yaml check ${key} --models models/${key} --out reports/check/${key}.json
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/seeding.py
+        - src/peginhole/task_space.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/check.py
+        - src/peginhole/control/__init__.py
+        - src/peginhole/control/actions.py
+        - src/peginhole/control/kinematic.py
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - models/${key}
+      params:
+        - base.seed
+        - parts.depth_m
+        - success.depth_tolerance_m
+        - task_space
+        - method
+        - readings.${key}
+        - control
+        - check
+      metrics:
+        - reports/check/${key}.json:
+            cache: false
 
   augment:
-    cmd: PYTHONPATH=src python -m peginhole augment --params params.yaml --models models --poses data/poses/poses.parquet --features data/features --out data/bc
-    deps:
-      - src/peginhole/stages/augment.py
-      - src/peginhole/bc/datasets.py
-      - src/peginhole/skill
-      - src/peginhole/control
-      - models/geometric.npz
-      - models/geometric.json
-      - models/cartesian.npz
-      - models/cartesian.json
-      - data/poses/poses.parquet
-      - data/features/geometric.parquet
-    params:
-      - base.seed
-      - task_space
-      - augment
-      - align
-      - models
-      - method
-      - control
-      - check.depth_tolerance_m
-      - parts.depth_m
-      - demos.rate_hz
-      - sim.substeps
-      - sim.time_step_s
-    outs:
-      - data/bc/exp_1.parquet
-      - data/bc/exp_2.parquet
-      - data/bc/exp_3.parquet
-      - data/bc/exp_1_literal.parquet
+    foreach: ${datasets}
+    do:
+      cmd: >-
+        PYTHONPATH=src python -m peginhole --params params.yaml augment ${key}
+        --models models/${item.reading} --aligned data/aligned/${item.reading}
+        --poses data/poses/poses.parquet --out data/bc/${key}.parquet
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/seeding.py
+        - src/peginhole/task_space.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/augment.py
+        - src/peginhole/bc/__init__.py
+        - src/peginhole/bc/datasets.py
+        - src/peginhole/control/__init__.py
+        - src/peginhole/control/actions.py
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - models/${item.reading}
+        - data/aligned/${item.reading}
+        - data/poses/poses.parquet
+      params:
+        - base.seed
+        - task_space
+        - augment
+        - method
+        - readings.${item.reading}
+        - control
+        - success.depth_tolerance_m
+        - parts.depth_m
+        - demos.rate_hz
+        - sim.substeps
+        - sim.time_step_s
+        - datasets.${key}
+      outs:
+        - data/bc/${key}.parquet
 
   train:
-    foreach: [exp_1, exp_2, exp_3, exp_1_literal]
+    foreach: ${datasets}
     do:
-      cmd: PYTHONPATH=src python -m peginhole train --params params.yaml --dataset data/bc/${item}.parquet --out models/policies/${item}
+      cmd: >-
+        PYTHONPATH=src python -m peginhole --params params.yaml train
+        --data data/bc/${key}.parquet --out models/policies/${key}
+        --metrics reports/train/${key}.json --curves reports/train/${key}
       deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/seeding.py
+        - src/peginhole/reproducibility.py
+        - src/peginhole/stages/__init__.py
         - src/peginhole/stages/train.py
+        - src/peginhole/bc/__init__.py
         - src/peginhole/bc/policy.py
-        - data/bc/${item}.parquet
+        - src/peginhole/bc/export.py
+        - src/peginhole/control/__init__.py
+        - src/peginhole/control/actions.py
+        - src/peginhole/maths
+        - data/bc/${key}.parquet
       params:
         - base.seed
         - train
       outs:
-        - models/policies/${item}/weights.pt
-        - models/policies/${item}/policy.pt
-        - models/policies/${item}/policy.json
-      plots:
-        - models/policies/${item}/curve.csv:
+        - models/policies/${key}
+      metrics:
+        - reports/train/${key}.json:
             cache: false
-            x: epoch
+      plots:
+        - reports/train/${key}:
+            cache: false
+            x: step
             y: val_loss
 
-  evaluate:
-    foreach:
-      exp_1: {controller: policy, source: models/policies/exp_1/weights.pt, representation: geometric, diameter: 0.02, reading: default}
-      exp_2: {controller: policy, source: models/policies/exp_2/weights.pt, representation: cartesian, diameter: 0.02, reading: default}
-      exp_3: {controller: policy, source: models/policies/exp_3/weights.pt, representation: geometric, diameter: 0.02, reading: default}
-      exp_4: {controller: knowledge, source: models/geometric.npz, representation: geometric, diameter: 0.02, reading: default}
-      exp_5: {controller: knowledge, source: models/cartesian.npz, representation: cartesian, diameter: 0.02, reading: default}
-      gen_1: {controller: policy, source: models/policies/exp_1/weights.pt, representation: geometric, diameter: 0.01, reading: default}
-      gen_2: {controller: policy, source: models/policies/exp_1/weights.pt, representation: geometric, diameter: 0.015, reading: default}
-      exp_1_literal: {controller: policy, source: models/policies/exp_1_literal/weights.pt, representation: geometric, diameter: 0.02, reading: literal}
-      exp_4_literal: {controller: knowledge, source: data/features/geometric.parquet, representation: geometric, diameter: 0.02, reading: literal}
+  evaluate_policy:
+    foreach: ${experiments.policy}
     do:
       cmd: >-
-        PYTHONPATH=src python -m peginhole evaluate --params params.yaml --name ${key}
-        --controller ${item.controller} --source ${item.source}
-        --representation ${item.representation} --diameter ${item.diameter}
-        --reading ${item.reading} --out data/eval/${key} --metrics reports/eval/${key}.json
+        PYTHONPATH=src python -m peginhole --params params.yaml evaluate ${key}
+        --policies models/policies/${item.dataset}
+        --out data/eval/${key} --metrics reports/eval/${key}
       deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/seeding.py
+        - src/peginhole/task_space.py
+        - src/peginhole/reproducibility.py
+        - src/peginhole/stages/__init__.py
         - src/peginhole/stages/evaluate.py
-        - src/peginhole/sim
-        - src/peginhole/control
+        - src/peginhole/reporting/__init__.py
+        - src/peginhole/reporting/metrics.py
+        - src/peginhole/reporting/stats.py
+        - src/peginhole/bc/__init__.py
         - src/peginhole/bc/policy.py
-        - ${item.source}
+        - src/peginhole/bc/export.py
+        - src/peginhole/control
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - src/peginhole/sim
+        - models/policies/${item.dataset}
       params:
         - base.seed
         - task_space
         - parts
+        - success
         - sim
+        - cell
         - control
-        - eval
-        - method
-        - align
-        - models
+        - eval.n_episodes
+        - train.seeds
+        - experiments.policy.${key}
       outs:
-        - data/eval/${key}/episodes.parquet
-        - data/eval/${key}/trajectories.parquet
+        - data/eval/${key}
       metrics:
-        - reports/eval/${key}.json:
+        - reports/eval/${key}:
+            cache: false
+
+  evaluate_skill:
+    foreach: ${experiments.skill}
+    do:
+      cmd: >-
+        PYTHONPATH=src python -m peginhole --params params.yaml evaluate ${key}
+        --models models/${item.reading}
+        --out data/eval/${key} --metrics reports/eval/${key}
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/seeding.py
+        - src/peginhole/task_space.py
+        - src/peginhole/reproducibility.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/evaluate.py
+        - src/peginhole/reporting/__init__.py
+        - src/peginhole/reporting/metrics.py
+        - src/peginhole/reporting/stats.py
+        - src/peginhole/bc/__init__.py
+        - src/peginhole/bc/policy.py
+        - src/peginhole/bc/export.py
+        - src/peginhole/control
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - src/peginhole/sim
+        - models/${item.reading}
+      params:
+        - base.seed
+        - task_space
+        - parts
+        - success
+        - sim
+        - cell
+        - control
+        - eval.n_episodes
+        - method
+        - readings.${item.reading}
+        - experiments.skill.${key}
+      outs:
+        - data/eval/${key}
+      metrics:
+        - reports/eval/${key}:
+            cache: false
+
+  evaluate_reference:
+    foreach: ${experiments.reference}
+    do:
+      cmd: >-
+        PYTHONPATH=src python -m peginhole --params params.yaml evaluate ${key}
+        --out data/eval/${key} --metrics reports/eval/${key}
+      deps:
+        - src/peginhole/__init__.py
+        - src/peginhole/__main__.py
+        - src/peginhole/cli.py
+        - src/peginhole/config.py
+        - src/peginhole/errors.py
+        - src/peginhole/interrupts.py
+        - src/peginhole/artifacts.py
+        - src/peginhole/schemas.py
+        - src/peginhole/seeding.py
+        - src/peginhole/task_space.py
+        - src/peginhole/reproducibility.py
+        - src/peginhole/stages/__init__.py
+        - src/peginhole/stages/evaluate.py
+        - src/peginhole/reporting/__init__.py
+        - src/peginhole/reporting/metrics.py
+        - src/peginhole/reporting/stats.py
+        - src/peginhole/bc/__init__.py
+        - src/peginhole/bc/policy.py
+        - src/peginhole/bc/export.py
+        - src/peginhole/control
+        - src/peginhole/skill
+        - src/peginhole/maths
+        - src/peginhole/sim
+      params:
+        - base.seed
+        - task_space
+        - parts
+        - success
+        - sim
+        - cell
+        - control
+        - eval.n_episodes
+        - experiments.reference.${key}
+      outs:
+        - data/eval/${key}
+      metrics:
+        - reports/eval/${key}:
             cache: false
 
   report:
-    cmd: PYTHONPATH=src python -m peginhole report --params params.yaml --metrics reports/eval --evaluations data/eval --figures reports/figures --out reports
+    cmd: >-
+      PYTHONPATH=src python -m peginhole --params params.yaml report
+      --evaluations data/eval --metrics reports/eval --figures reports/figures/models --out reports
     deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/cli.py
+      - src/peginhole/config.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/seeding.py
+      - src/peginhole/stages/__init__.py
       - src/peginhole/stages/report.py
-      - src/peginhole/reporting/report.py
-      - reports/eval
+      - src/peginhole/reporting
       - data/eval
-      - reports/figures/aligned_geometric.png
+      - reports/eval
+      - reports/figures/models
+      - reports/train
+      - reports/check
     params:
       - base.seed
+      - experiments
+      - train.seeds
     outs:
       - reports/report.md:
           cache: false
@@ -239,10 +459,8 @@ stages:
     metrics:
       - reports/success_table.json:
           cache: false
+      - reports/comparisons.json:
+          cache: false
     plots:
-      - reports/figures/evaluation/success_rates.png:
-          cache: false
-      - reports/figures/evaluation/rollouts.png:
-          cache: false
-      - reports/figures/evaluation/rollouts_generalisation.png:
+      - reports/figures/evaluation:
           cache: false

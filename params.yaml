@@ -1,17 +1,22 @@
 # Every tunable number of the pipeline. SI units: metres, radians, seconds, hertz.
 # Loaded into validated dataclasses (src/peginhole/config.py); a bad value fails
-# before any stage does work.
+# before any stage does work. docs/parameters.md explains each section.
 
 base:
   seed: 20231109            # the one root of every random generator
 
-parts:                      # SPEC §5: 20 mm peg, 12 mm mating depth, clearance < 0.5 mm
+parts:                      # the demonstrations' parts: 20 mm peg, 12 mm mating depth
   peg_diameter_m: 0.020
   clearance_m: 0.0004       # diametral (hole diameter minus peg diameter)
   depth_m: 0.012
   peg_length_m: 0.060
 
-task_space:                 # SPEC §5: initial states of demonstrations and evaluation
+success:                    # when a peg counts as inserted (simulation, check, augment)
+  depth_tolerance_m: 0.0005   # tip within this of the full mating depth
+  lateral_margin_m: 0.00005   # tip within the radial clearance plus this of the axis
+  max_penetration_m: 0.0001   # no contact penetration above this during the episode
+
+task_space:                 # initial states of demonstrations and evaluation
   offset_min_m: 0.0         # lateral tip offset from the hole axis, any azimuth
   offset_max_m: 0.015
   height_min_m: 0.005       # tip height above the mouth
@@ -19,7 +24,9 @@ task_space:                 # SPEC §5: initial states of demonstrations and eva
   tilt_max_rad: 0.13962634015954636   # 8 degrees, about any horizontal axis; any spin
 
 demos:
-  source: synthetic         # or a folder of recorded CSVs + rigid_bodies.json (README)
+  source: synthetic         # or a folder of recordings (docs/capture.md)
+  format: auto              # of the recordings: auto, project, c3d, motive, nexus
+  label_map: null           # label map of the recordings (YAML), except for format project
   n_demos: 10
   rate_hz: 120.0            # capture rate
   duration_min_s: 4.0       # duration of the motion (holds and hesitations come on top)
@@ -54,7 +61,10 @@ transforms:
   smoothing_window_s: 0.25    # SE(3) low-pass (Hann window width); 0 disables
   min_rank_ratio: 0.05        # visible markers with less spread count as collinear
 
-method:                     # SPEC §4a readings; `peginhole check --reading literal` flips all
+features:
+  cartesian_rotation: relative  # log(R0^T R); absolute: log(R), the 0.1 encoding
+
+method:                     # the project's reading of the method (docs/readings.md)
   use_alpha: false          # alpha in the DTW distance, stage likelihood and conditioning
   final_target: nominal     # last stage targets x=0, beta=0, z=-depth (paper: conditioned)
   clip_gain: true           # conditioning gain clipped to [0, 1] per dimension
@@ -63,6 +73,17 @@ method:                     # SPEC §4a readings; `peginhole check --reading lit
   target: midpoint          # phase inside the next stage: midpoint or start
   stall_eps: 0.05           # increment below this fraction of a step: target one stage on
   max_back: 1               # controllers with history move back at most this many stages
+
+readings:                   # named overrides of `method`; align, models, check run per reading
+  default: {}               # the project's reading
+  literal:                  # the paper read literally
+    use_alpha: true
+    final_target: conditioned
+    clip_gain: false
+    clip_magnitudes: false
+    stage_cov_floor: 0.0
+    stall_eps: 0.0
+    max_back: -1
 
 align:
   n_points: 200             # N': points on phase [0, 1] after DTW
@@ -87,11 +108,11 @@ check:                      # closed-loop kinematic check (perfect tracking, no 
   max_steps: 150
   insert_x_m: 0.0002        # clean insertion: x, beta below these at full depth
   insert_beta_rad: 0.005235987755982988  # 0.3 degree
-  depth_tolerance_m: 0.0005
   entry_x_m: 0.0002         # misaligned entry: below the mouth with x or beta above these
   entry_beta_rad: 0.017453292519943295   # 1 degree
 
-sim:                        # PyBullet environment (README, Simulation: the numbers behind these)
+sim:                        # PyBullet environment (docs/simulation.md: the numbers behind these)
+  controller: impedance     # default control mode: impedance or position (the paper's simulation)
   time_step_s: 0.001        # 1 kHz: at 240 Hz a tilted peg pushed through the wall
   substeps: 17              # physics steps per control step (about 59 Hz control)
   solver_iterations: 150
@@ -105,30 +126,161 @@ sim:                        # PyBullet environment (README, Simulation: the numb
   ik_residual: 1.0e-6
   grasp_offset_m: 0.04      # tool centre (link 11) to the peg tip, along the peg axis
   max_steps: 200            # control steps per episode
-  success_tolerance_m: 0.0005  # success: tip within this of the full mating depth
   ik_error_m: 0.003         # free-space tracking error that counts as an IK failure
   workspace_lateral_m: 0.06
   workspace_height_m: 0.1
   fault_penetration_m: 0.002  # contact penetration that counts as a physics fault
   jam_steps: 25             # in contact without getting deeper for this many steps: a jam
 
-augment:                    # EXP_1 / EXP_2 knowledge datasets (EXP_3 uses the demonstrations)
-  n_starts: 400             # seeded task-space start states, rolled out in closed loop
+cell:                       # errors of a real cell (docs/simulation.md); 0: the ideal cell
+  hole_lateral_error_m: 0.0   # estimated hole frame off sideways (random azimuth per episode)
+  hole_tilt_error_rad: 0.0    # estimated hole frame tilted (random horizontal axis)
+  state_noise_pos_m: 0.0      # per-step Gaussian noise on the observed tip position
+  state_noise_rot_rad: 0.0    # per-step Gaussian noise on the observed orientation
+  grasp_lateral_error_m: 0.0  # peg offset in the gripper (random direction per episode)
+  grasp_tilt_error_rad: 0.0   # peg tilted in the gripper
+
+augment:                    # knowledge datasets: closed-loop roll-outs of the knowledge action
+  n_starts: 400             # seeded task-space start states
   max_steps: 150
   noisy_copies: 1           # perturbed copies per visited state, labelled at the copy
   noise_pos_m: 0.0005
   noise_rot_rad: 0.005
 
-train:                      # BC MLP (SPEC §4); deterministic on the CPU for base.seed
+datasets:                   # the BC datasets `augment` builds and `train` fits, one per key
+  exp_1: {labels: knowledge, representation: geometric, reading: default}
+  exp_2: {labels: knowledge, representation: cartesian, reading: default}
+  exp_3: {labels: demo_target, representation: geometric, reading: default}
+  exp_1_literal: {labels: knowledge, representation: geometric, reading: literal}
+
+train:                      # BC MLP (6 x 100, the paper); reproducible on the CPU (docs)
   hidden_layers: 6
   hidden_units: 100
   learning_rate: 0.001
   batch_size: 512
-  max_epochs: 100
-  patience: 15              # early stopping on the validation loss
+  gradient_steps: 6000      # the same for every dataset
+  eval_every: 200           # validation loss every this many steps; the best is kept
   val_fraction: 0.1
-  threads: 2
+  seeds: 3                  # policies per dataset (seeds 0..seeds-1)
+  workers: 0                # training processes, 0: all cores
 
-eval:                       # PyBullet evaluation of EXP_1..EXP_5, Gen_1, Gen_2
+experiments:                # what `evaluate` runs; dvc.yaml expands each group with foreach
+  policy:                   # BC policies of `datasets`, every seed
+    exp_1:
+      experiment: exp_1
+      controller: policy
+      dataset: exp_1
+      representation: geometric
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: geometric ProMP + BC
+    exp_2:
+      experiment: exp_2
+      controller: policy
+      dataset: exp_2
+      representation: cartesian
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: Cartesian ProMP + BC
+    exp_3:
+      experiment: exp_3
+      controller: policy
+      dataset: exp_3
+      representation: geometric
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: naive BC (demonstrations only)
+    gen_1:
+      experiment: gen_1
+      controller: policy
+      dataset: exp_1
+      representation: geometric
+      reading: default
+      peg_diameter_m: 0.010
+      control_modes: [impedance, position]
+      description: EXP_1 policy, 10 mm peg
+    gen_2:
+      experiment: gen_2
+      controller: policy
+      dataset: exp_1
+      representation: geometric
+      reading: default
+      peg_diameter_m: 0.015
+      control_modes: [impedance, position]
+      description: EXP_1 policy, 15 mm peg
+    exp_1_literal:
+      experiment: exp_1
+      controller: policy
+      dataset: exp_1_literal
+      representation: geometric
+      reading: literal
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: EXP_1, paper read literally
+  skill:                    # ProMP-only controllers of the skill models
+    exp_4:
+      experiment: exp_4
+      controller: knowledge
+      representation: geometric
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: geometric ProMP alone, knowledge action every step
+    exp_4_trajectory:
+      experiment: exp_4
+      controller: trajectory
+      representation: geometric
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: geometric ProMP alone, conditioned once, trajectory tracked
+    exp_5:
+      experiment: exp_5
+      controller: knowledge
+      representation: cartesian
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: Cartesian ProMP alone, knowledge action every step
+    exp_5_trajectory:
+      experiment: exp_5
+      controller: trajectory
+      representation: cartesian
+      reading: default
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: Cartesian ProMP alone, conditioned once, trajectory tracked
+    exp_4_literal:
+      experiment: exp_4
+      controller: knowledge
+      representation: geometric
+      reading: literal
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: EXP_4, paper read literally
+  reference:                # no learning: shows the cell is solvable
+    scripted:
+      experiment: scripted
+      controller: scripted
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: scripted align-and-descend reference
+
+eval:                       # PyBullet evaluation of every experiment
   n_episodes: 500           # the paper's 500, the same seeded states for every experiment
   workers: 0                # worker processes, 0: all cores
+  executor: process         # process (local pool) or dask (docs/cluster.md)
+  scheduler: null           # dask: null for a local cluster on 127.0.0.1, or tcp://host:port
+
+robustness:                 # each factor varied alone from the nominal cell, default control mode
+  controllers: [exp_1, exp_3, exp_4, scripted]
+  n_episodes: 100           # per point, the same states for every controller
+  hole_lateral_error: [0.0, 0.0001, 0.0002, 0.0003, 0.0005, 0.001]    # m
+  hole_tilt_error: [0.0, 0.008726646259971648, 0.017453292519943295, 0.03490658503988659]  # 0, 0.5, 1, 2 deg
+  state_noise: [0.0, 0.00005, 0.0001, 0.0002, 0.0003]                 # m, position std
+  clearance: [0.0001, 0.0002, 0.0004, 0.0008]                         # m, diametral
+  friction: [0.3, 0.6, 0.9]
+  peg_diameter: [0.010, 0.015, 0.020]                                  # m

@@ -2,20 +2,28 @@
 
 from __future__ import annotations
 
-import dataclasses
+import copy
 from pathlib import Path
 
 import pytest
+import yaml
 
-from peginhole.config import Params, params_from_dict
+from peginhole.config import Params, params_from_dict, params_to_dict
 from peginhole.stages.demos import run_demos
 
 REPO = Path(__file__).resolve().parents[1]
+REPO_PARAMS = yaml.safe_load((REPO / "params.yaml").read_text())
+
+
+def repo_params_dict() -> dict:
+    """A fresh copy of the repository's params.yaml as plain data."""
+    return copy.deepcopy(REPO_PARAMS)
 
 
 def small_params(**sections: dict) -> Params:
-    """Default params with short demonstrations; ``sections`` override keys."""
-    data: dict = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0}}
+    """The repository's params with short demonstrations; ``sections`` override keys."""
+    data = repo_params_dict()
+    data["demos"].update(n_demos=3, duration_min_s=2.0, duration_max_s=3.0)
     for name, values in sections.items():
         data.setdefault(name, {}).update(values)
     return params_from_dict(data)
@@ -35,9 +43,10 @@ def raw_dir(tmp_path: Path, params: Params) -> Path:
 
 
 def replace(params: Params, section: str, **values) -> Params:
-    """``params`` with keys of one section replaced (validated again)."""
-    return dataclasses.replace(params, **{section: dataclasses.replace(
-        getattr(params, section), **values)})
+    """``params`` with keys of one section replaced (converted and validated again)."""
+    data = params_to_dict(params)
+    data[section].update(values)
+    return params_from_dict(data)
 
 
 def leftovers(folder: Path) -> list[str]:

@@ -22,12 +22,12 @@ from conftest import leftovers, replace
 @pytest.fixture
 def features_dir(raw_dir, params, tmp_path):
     run_transforms(params, raw_dir, tmp_path / "poses")
-    run_features(tmp_path / "poses" / "poses.parquet", tmp_path / "features")
+    run_features(params, tmp_path / "poses" / "poses.parquet", tmp_path / "features")
     return tmp_path / "features"
 
 
 def test_align_outputs(features_dir, params, tmp_path):
-    run_align(params, features_dir, tmp_path / "aligned")
+    run_align(params, "default", features_dir, tmp_path / "aligned")
     geo = pd.read_parquet(tmp_path / "aligned" / "geometric.parquet")
     cart = pd.read_parquet(tmp_path / "aligned" / "cartesian.parquet")
     assert list(geo.columns) == ["demo", "phase", "x", "z", "alpha", "beta"]
@@ -45,14 +45,14 @@ def test_align_outputs(features_dir, params, tmp_path):
     assert np.all(np.diff(one.frame) >= 0)
     assert np.all(np.diff(one.ref_frame) >= 0)
     with_alpha = replace(params, "method", use_alpha=True)
-    run_align(with_alpha, features_dir, tmp_path / "aligned_alpha")
+    run_align(with_alpha, "default", features_dir, tmp_path / "aligned_alpha")
     meta = json.loads((tmp_path / "aligned_alpha" / "alignment.json").read_text())
     assert meta["geometric"]["distance_columns"] == ["x", "z", "alpha", "beta"]
 
 
 def test_models_round_trip_exactly(features_dir, params, tmp_path):
-    run_align(params, features_dir, tmp_path / "aligned")
-    fitted = run_models(params, tmp_path / "aligned", tmp_path / "models")
+    run_align(params, "default", features_dir, tmp_path / "aligned")
+    fitted = run_models(params, "default", tmp_path / "aligned", tmp_path / "models")
     for name, model in fitted.items():
         loaded = SkillModel.load(tmp_path / "models" / name)
         for field in ("center", "scale", "phase", "mean_traj", "bounds", "likelihood_dims"):
@@ -63,7 +63,7 @@ def test_models_round_trip_exactly(features_dir, params, tmp_path):
         assert loaded.representation == name
         assert loaded.depth == model.depth
     meta = json.loads((tmp_path / "models" / "geometric.json").read_text())
-    assert meta["format_version"] == 1
+    assert meta["format_version"] == 2
     assert meta["n_stages"] == len(meta["stage_phases"])
 
 
@@ -73,7 +73,7 @@ def test_single_demonstration(features_dir, params, tmp_path):
     df[df.demo == "demo_000"].to_parquet(path, index=False)
     with pytest.raises(InputError, match=r"geometric\.parquet: column 'demo': expected at least "
                                          r"2 demonstrations .*, found 1"):
-        run_align(params, features_dir, tmp_path / "aligned")
+        run_align(params, "default", features_dir, tmp_path / "aligned")
     assert leftovers(tmp_path / "aligned") == []
 
 
@@ -84,16 +84,16 @@ def test_nan_in_features(features_dir, params, tmp_path):
     df.to_parquet(path, index=False)
     with pytest.raises(InputError, match=r"cartesian\.parquet: column 'ry', row 12: expected a "
                                          r"finite number, found nan"):
-        run_align(params, features_dir, tmp_path / "aligned")
+        run_align(params, "default", features_dir, tmp_path / "aligned")
     assert leftovers(tmp_path / "aligned") == []
 
 
 def test_sequences_shorter_than_the_basis_count(features_dir, params, tmp_path):
     short = replace(params, "align", n_points=10)
-    run_align(short, features_dir, tmp_path / "aligned")
+    run_align(short, "default", features_dir, tmp_path / "aligned")
     with pytest.raises(InputError, match=r"geometric\.parquet: column 'phase': expected at least "
                                          r"models\.n_basis=20 points per demonstration, found 10"):
-        run_models(short, tmp_path / "aligned", tmp_path / "models")
+        run_models(short, "default", tmp_path / "aligned", tmp_path / "models")
     assert leftovers(tmp_path / "models") == []
 
 

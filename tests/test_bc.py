@@ -1,6 +1,9 @@
-"""BC datasets and the MLP policy: contents, determinism, round trips, bad input."""
+"""BC datasets and the MLP policy: contents, labels against independent loops,
+determinism, the rotation encoding, round trips and bad input."""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import pandas as pd
@@ -8,40 +11,56 @@ import pytest
 import torch
 
 from peginhole import schemas
-from peginhole.bc.datasets import ACTION_COLUMNS, STATE_COLUMNS, naive_dataset
-from peginhole.bc.policy import PolicyController, load_policy, save_policy, train_policy
-from peginhole.config import Params, TrainParams
-from peginhole.control.actions import pose_increment
+from peginhole.bc.datasets import (
+    ACTION_COLUMNS,
+    STATE_COLUMNS,
+    frame_phases,
+    per_frame_dataset,
+)
+from peginhole.bc.policy import (
+    PolicyController,
+    load_policy,
+    save_policy,
+    state_features,
+    train_policy,
+)
+from peginhole.config import ControlParams, TrainParams
+from peginhole.control.actions import clip_action, pose_increment
 from peginhole.errors import InputError
 from peginhole.maths import se3
+from peginhole.skill.model import SkillModel
+from peginhole.skill.representations import nearest_aligned
 from peginhole.stages.align import run_align
 from peginhole.stages.augment import control_stride, run_augment
 from peginhole.stages.features import run_features
 from peginhole.stages.models import run_models
 from peginhole.stages.train import run_train
 from peginhole.stages.transforms import run_transforms
+from peginhole.task_space import policy_state
 
 from conftest import leftovers, replace
 
-SMALL_TRAIN = TrainParams(max_epochs=4, patience=2, batch_size=64)
+SMALL_TRAIN = TrainParams(gradient_steps=300, eval_every=50, batch_size=64)
 
 
 @pytest.fixture
 def bc_dir(raw_dir, params, tmp_path):
     params = replace(params, "augment", n_starts=8, max_steps=60)
     run_transforms(params, raw_dir, tmp_path / "poses")
-    run_features(tmp_path / "poses" / "poses.parquet", tmp_path / "features")
-    run_align(params, tmp_path / "features", tmp_path / "aligned")
-    run_models(params, tmp_path / "aligned", tmp_path / "models")
-    run_augment(params, tmp_path / "models", tmp_path / "poses" / "poses.parquet",
-                tmp_path / "features", tmp_path / "bc")
+    run_features(params, tmp_path / "poses" / "poses.parquet", tmp_path / "features")
+    for reading in ("default", "literal"):
+        run_align(params, reading, tmp_path / "features", tmp_path / "aligned" / reading)
+        run_models(params, reading, tmp_path / "aligned" / reading, tmp_path / "models" / reading)
+    for name, d in params.datasets.items():
+        run_augment(params, name, tmp_path / "models" / d.reading, tmp_path / "aligned" / d.reading,
+                    tmp_path / "poses" / "poses.parquet", tmp_path / "bc" / f"{name}.parquet")
     return tmp_path
 
 
 def test_datasets(bc_dir, params):
-    for name in ("exp_1", "exp_2", "exp_3", "exp_1_literal"):
+    for name in params.datasets:
         df = pd.read_parquet(bc_dir / "bc" / f"{name}.parquet")
-        assert list(df.columns) == ["start_id", "step", "copy", *STATE_COLUMNS, *ACTION_COLUMNS]
+        assert list(df.columns) == list(schemas.BC_DATASET)
         a = df[list(ACTION_COLUMNS)].to_numpy()
         assert np.linalg.norm(a[:, :3], axis=1).max() <= params.control.max_step_m + 1e-12
         assert np.linalg.norm(a[:, 3:], axis=1).max() <= params.control.max_step_rad + 1e-12
@@ -50,13 +69,55 @@ def test_datasets(bc_dir, params):
     assert set(exp_1["copy"]) == {0, 1}
     assert exp_1["start_id"].nunique() == 8
     assert exp_1["s_pz"].min() < -0.005  # the roll-outs cover the insertion, not only starts
+    exp_3 = pd.read_parquet(bc_dir / "bc" / "exp_3.parquet")
+    poses = pd.read_parquet(bc_dir / "poses" / "poses.parquet")
+    assert len(exp_3) == len(poses)  # every demonstration frame, once
 
 
-def test_naive_pairs_are_the_demonstrations_increments(bc_dir, params):
+def test_frame_phases_match_a_plain_loop():
+    path = np.array([[0, 0], [0, 1], [1, 2], [2, 2], [3, 3], [3, 4]])
+    phases = frame_phases(path, 4, 5)
+    expected = [np.mean([r for f, r in path if f == i]) / 4 for i in range(4)]
+    np.testing.assert_allclose(phases, expected)
+
+
+def test_demo_target_labels_follow_the_target_rule(bc_dir, params):
+    """Each frame in stage k moves towards its own demonstration's state at the target
+    phase of stage k+1 (the last stage: the nominal goal); checked with a plain loop."""
+    model = SkillModel.load(bc_dir / "models" / "default" / "geometric")
+    paths = pd.read_parquet(bc_dir / "aligned" / "default" / "paths.parquet")
+    paths = paths[(paths.representation == "geometric") & (paths.demo == "demo_001")]
+    poses = pd.read_parquet(bc_dir / "poses" / "poses.parquet")
+    d = poses[poses.demo == "demo_001"].sort_values("frame")
+    R = se3.quat_to_matrix(d[list(schemas.PEG_POSE[3:])].to_numpy())
+    p = d[list(schemas.PEG_POSE[:3])].to_numpy()
+    m = paths.ref_frame.max() + 1
+    phase = [paths[paths.frame == i].ref_frame.mean() / (m - 1) for i in range(len(p))]
+    labels = pd.read_parquet(bc_dir / "bc" / "exp_3.parquet")
+    labels = labels[labels.start_id == 1].sort_values("step")
+    starts = [model.phase[a] for a, _ in model.bounds]
+    last_seen = False
+    for i in range(0, len(p), 17):
+        k = max(j for j, s in enumerate(starts) if s <= phase[i])
+        if k == model.n_stages - 1:
+            R_t, p_t = nearest_aligned(R[i:i + 1]), np.array([[0.0, 0.0, -model.depth]])
+            last_seen = True
+        else:
+            b0, b1 = model.bounds[k + 1]
+            target = 0.5 * (model.phase[b0] + model.phase[b1])
+            j = next((f for f in range(len(p)) if phase[f] >= target), len(p) - 1)
+            R_t, p_t = R[j:j + 1], p[j:j + 1]
+        expected = clip_action(pose_increment(R[i:i + 1], p[i:i + 1], R_t, p_t), params.control)
+        np.testing.assert_allclose(labels[list(ACTION_COLUMNS)].to_numpy()[i], expected[0],
+                                   atol=1e-12)
+    assert last_seen
+
+
+def test_per_frame_pairs_are_the_demonstrations_increments(bc_dir, params):
     poses = pd.read_parquet(bc_dir / "poses" / "poses.parquet")
     k = control_stride(params)
     assert k == round(params.demos.rate_hz * params.sim.substeps * params.sim.time_step_s)
-    naive = naive_dataset(poses, k, params.control)
+    naive = per_frame_dataset(poses, k, params.control)
     d = poses[poses.demo == "demo_000"].sort_values("frame")
     R = se3.quat_to_matrix(d[list(schemas.PEG_POSE[3:])].to_numpy())
     p = d[list(schemas.PEG_POSE[:3])].to_numpy()
@@ -69,8 +130,12 @@ def test_naive_pairs_are_the_demonstrations_increments(bc_dir, params):
 
 def _toy(seed=0, n=1500):
     rng = np.random.default_rng(seed)
-    s = rng.normal(size=(n, 7)) * 0.01
-    a = np.tanh(s @ rng.normal(size=(7, 6)) * 50) * 1e-3
+    p = rng.normal(size=(n, 3)) * 0.01
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q *= np.sign(q[:, 3:])
+    s = np.hstack([p, q])
+    a = np.tanh(s @ rng.normal(size=(7, 6)) * 5) * 1e-3
     return s, a
 
 
@@ -81,41 +146,81 @@ def test_training_is_deterministic_and_learns():
     for (k, v1), v2 in zip(p1.state_dict().items(), p2.state_dict().values(), strict=True):
         assert torch.equal(v1, v2), k
     assert c1 == c2
-    learned = train_policy(s, a, replace(Params(), "train", max_epochs=30).train, seed=3)[1]
-    shuffled = train_policy(s, a[np.random.default_rng(1).permutation(len(a))],
-                            replace(Params(), "train", max_epochs=30).train, seed=3)[1]
+    assert [c["step"] for c in c1] == list(range(50, 301, 50))
+    longer = TrainParams(gradient_steps=2000, eval_every=100, batch_size=64)
+    learned = train_policy(s, a, longer, seed=3)[1]
+    shuffled = train_policy(s, a[np.random.default_rng(1).permutation(len(a))], longer,
+                            seed=3)[1]
     assert min(c["val_loss"] for c in learned) < 0.2
     assert min(c["val_loss"] for c in shuffled) > 0.8  # the negative case stays at chance
 
 
-def test_save_load_and_torchscript_round_trip(tmp_path):
+def test_rotation_features_are_continuous_across_the_quaternion_sign():
+    """Aligned pegs have w ≈ 0: two poses 0.01° apart get opposite (qx, qy); the network's
+    rotation columns do not see the flip."""
+    eps = np.radians(0.01)
+    q_plus = se3.canonical_quat(np.array([[1.0, 0.0, 0.0, eps / 2]]))
+    q_minus = se3.canonical_quat(np.array([[1.0, 0.0, 0.0, -eps / 2]]))
+    assert np.sign(q_plus[0, 0]) != np.sign(q_minus[0, 0])  # the flip the 0.1 input saw
+    s = np.vstack([np.hstack([[0, 0, 0.001], q_plus[0]]), np.hstack([[0, 0, 0.001], q_minus[0]])])
+    f = state_features(torch.tensor(s)).numpy()
+    assert np.abs(f[0] - f[1]).max() < 1e-3
+    s_neg = s.copy()
+    s_neg[:, 3:] *= -1
+    np.testing.assert_allclose(state_features(torch.tensor(s_neg)).numpy(), f, atol=1e-15)
+    Rm = se3.quat_to_matrix(s[:, 3:])
+    np.testing.assert_allclose(f[:, 3:6], Rm[:, :, 0], atol=1e-12)  # scipy's rotation oracle
+    np.testing.assert_allclose(f[:, 6:9], Rm[:, :, 1], atol=1e-12)
+
+
+def test_save_load_round_trip_and_controller(tmp_path):
     s, a = _toy()
     policy, _ = train_policy(s, a, SMALL_TRAIN, seed=0)
     save_policy(policy, tmp_path / "p", SMALL_TRAIN)
+    assert {"weights.pt", "policy.json", "policy.onnx", "policy.pt2"} <= set(
+        leftovers(tmp_path / "p"))
     loaded = load_policy(tmp_path / "p")
-    scripted = torch.jit.load(str(tmp_path / "p" / "policy.pt"))
+    program = torch.export.load(tmp_path / "p" / "policy.pt2").module()
     x = torch.tensor(s[:50])
     with torch.no_grad():
         ref = policy(x)
         assert torch.equal(loaded(x), ref)
-        assert torch.equal(scripted(x), ref)
-    controller = PolicyController(tmp_path / "p", Params().control)
+        assert torch.equal(program(x), ref)
+    controller = PolicyController(tmp_path / "p", ControlParams())
     act = controller(s[0])
     assert act.shape == (6,)
-    assert np.linalg.norm(act[:3]) <= Params().control.max_step_m + 1e-12
+    assert np.linalg.norm(act[:3]) <= 0.001 + 1e-12
 
 
-def test_train_stage_and_bad_datasets(bc_dir, params, tmp_path):
-    quick = replace(params, "train", max_epochs=2, patience=1, batch_size=128)
-    run_train(quick, bc_dir / "bc" / "exp_3.parquet", tmp_path / "policy")
-    curve = pd.read_csv(tmp_path / "policy" / "curve.csv")
-    assert list(curve.columns) == ["epoch", "train_loss", "val_loss"]
-    assert {"weights.pt", "policy.pt", "policy.json"} <= set(leftovers(tmp_path / "policy"))
+def test_train_stage_seeds_metrics_and_bad_datasets(bc_dir, params, tmp_path):
+    quick = replace(params, "train", gradient_steps=60, eval_every=20, batch_size=128, seeds=2)
+    summary = run_train(quick, bc_dir / "bc" / "exp_3.parquet", tmp_path / "policy",
+                        tmp_path / "train.json", tmp_path / "curves")
+    assert leftovers(tmp_path / "policy") == ["seed_0", "seed_1"]
+    assert leftovers(tmp_path / "curves") == ["seed_0.csv", "seed_1.csv"]
+    curve = pd.read_csv(tmp_path / "curves" / "seed_0.csv")
+    assert list(curve.columns) == ["step", "epoch", "train_loss", "val_loss"]
+    metrics = json.loads((tmp_path / "train.json").read_text())
+    assert metrics == summary
+    assert [s["gradient_steps"] for s in metrics["seeds"]] == [60, 60]
+    assert metrics["seeds"][0]["torch_seed"] != metrics["seeds"][1]["torch_seed"]
+    assert metrics["kernels"]["ATEN_CPU_CAPABILITY"] == "avx2"
+    w0 = torch.load(tmp_path / "policy" / "seed_0" / "weights.pt")
+    w1 = torch.load(tmp_path / "policy" / "seed_1" / "weights.pt")
+    assert not torch.equal(w0["net.0.weight"], w1["net.0.weight"])
     bad = bc_dir / "bc" / "bad.parquet"
     pd.read_parquet(bc_dir / "bc" / "exp_3.parquet").drop(columns=["a_dry"]).to_parquet(bad)
     with pytest.raises(InputError, match=r"bad\.parquet: column 'a_dry': expected a column"):
-        run_train(quick, bad, tmp_path / "bad_policy")
+        run_train(quick, bad, tmp_path / "bad_policy", tmp_path / "bad.json", tmp_path / "bc_")
     pd.read_parquet(bc_dir / "bc" / "exp_3.parquet").head(5).to_parquet(bad)
     with pytest.raises(InputError, match=r"bad\.parquet: rows: expected at least 10"):
-        run_train(quick, bad, tmp_path / "bad_policy")
+        run_train(quick, bad, tmp_path / "bad_policy", tmp_path / "bad.json", tmp_path / "bc_")
     assert leftovers(tmp_path / "bad_policy") == []
+    assert not (tmp_path / "bad.json").exists()
+
+
+def test_policy_state_of_the_datasets_is_eq_12(bc_dir):
+    df = pd.read_parquet(bc_dir / "bc" / "exp_1.parquet")
+    s = df[list(STATE_COLUMNS)].to_numpy()
+    R = se3.quat_to_matrix(s[:, 3:])
+    np.testing.assert_allclose(policy_state(R, s[:, :3]), s, atol=1e-12)

@@ -1,4 +1,4 @@
-"""The typer CLI: help for every stage, one-line errors with exit status 2."""
+"""The typer CLI: help for every command, one-line errors with exit status 2."""
 
 from __future__ import annotations
 
@@ -13,41 +13,47 @@ from peginhole.cli import app
 from conftest import REPO
 
 STAGES = {
-    "demos": ["--out", "--params"],
-    "transforms": ["--raw", "--out", "--params"],
+    "demos": ["--out"],
+    "transforms": ["--raw", "--out"],
     "features": ["--poses", "--out"],
-    "align": ["--features", "--out", "--params"],
-    "models": ["--aligned", "--out", "--params"],
-    "model-figures": ["--aligned", "--models", "--out", "--params"],
-    "check": ["--features", "--out", "--reading", "--params"],
-    "augment": ["--models", "--poses", "--features", "--out", "--params"],
-    "train": ["--dataset", "--out", "--params"],
-    "evaluate": ["--name", "--controller", "--source", "--representation", "--diameter",
-                 "--reading", "--out", "--metrics", "--params"],
-    "report": ["--metrics", "--evaluations", "--figures", "--out", "--params"],
+    "align": ["reading", "--features", "--out"],
+    "models": ["reading", "--aligned", "--out"],
+    "model-figures": ["reading", "--aligned", "--models", "--out"],
+    "check": ["reading", "--models", "--out"],
+    "augment": ["dataset", "--models", "--aligned", "--poses", "--out"],
+    "train": ["--data", "--out", "--metrics", "--curves"],
+    "evaluate": ["experiment", "--out", "--metrics", "--models", "--policies"],
+    "report": ["--evaluations", "--metrics", "--figures", "--out"],
+}
+TOOLS = {
+    "import-capture": ["files", "--map", "--bodies", "--out", "--format"],
+    "inspect-capture": ["file", "--format"],
+    "export-lerobot": ["dataset", "--out", "--fps", "--task"],
 }
 
 
-def test_top_level_help_lists_every_stage():
+def test_top_level_help_lists_every_command():
     result = CliRunner().invoke(app, ["--help"])
     assert result.exit_code == 0
-    for stage in STAGES:
-        assert stage in result.output
+    assert "--params" in result.output
+    for command in (*STAGES, *TOOLS):
+        assert command in result.output
 
 
-@pytest.mark.parametrize("stage", STAGES)
-def test_stage_help_describes_every_option(stage):
-    result = CliRunner().invoke(app, [stage, "--help"], terminal_width=200)
+@pytest.mark.parametrize("command", [*STAGES, *TOOLS])
+def test_command_help_describes_every_option(command):
+    result = CliRunner().invoke(app, [command, "--help"], terminal_width=200)
     assert result.exit_code == 0
-    assert f"Stage {stage.replace('-', '_')}" in result.output
-    for option in STAGES[stage]:
+    if command in STAGES:
+        assert f"Stage {command.replace('-', '_')}" in result.output
+    for option in {**STAGES, **TOOLS}[command]:
         assert option in result.output
 
 
 def test_user_error_is_one_line_without_traceback(tmp_path):
     params = tmp_path / "params.yaml"
     params.write_text("demos:\n  n_demos: 1\n")
-    result = CliRunner().invoke(app, ["demos", "--params", str(params),
+    result = CliRunner().invoke(app, ["--params", str(params), "demos",
                                       "--out", str(tmp_path / "raw")])
     assert result.exit_code == 2
     assert "Traceback" not in result.output
@@ -55,10 +61,38 @@ def test_user_error_is_one_line_without_traceback(tmp_path):
     assert not (tmp_path / "raw").exists()
 
 
-def test_bad_option_value_is_one_line(tmp_path):
-    result = CliRunner().invoke(app, ["check", "--reading", "paper"])
+def test_a_reading_that_is_not_in_the_table_is_an_error(tmp_path):
+    result = CliRunner().invoke(app, ["--params", str(REPO / "params.yaml"), "check", "literl",
+                                      "--models", str(tmp_path), "--out",
+                                      str(tmp_path / "c.json")])
     assert result.exit_code == 2
-    assert "--reading: value: expected default, literal or both, found 'paper'" in result.output
+    assert "readings: expected a reading named 'literl' (one of ['default', 'literal'])" in (
+        result.output)
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_an_experiment_or_dataset_not_in_the_table_is_an_error(tmp_path):
+    for args, match in ((["evaluate", "exp_9", "--out", "o", "--metrics", "m"],
+                         "experiments: expected an experiment named 'exp_9'"),
+                        (["augment", "exp_9", "--models", "m", "--aligned", "a", "--poses", "p",
+                          "--out", "o"], "datasets: expected a dataset named 'exp_9'")):
+        result = CliRunner().invoke(app, ["--params", str(REPO / "params.yaml"), *args])
+        assert result.exit_code == 2
+        assert match in result.output
+
+
+def test_choices_are_enums_so_a_typo_is_an_error(tmp_path):
+    result = CliRunner().invoke(app, ["import-capture", "x.c3d", "--map", "m.yaml", "--bodies",
+                                      "b.json", "--out", str(tmp_path), "--format", "c3dd"])
+    assert result.exit_code == 2
+    assert "c3dd" in result.output
+    assert "auto" in result.output  # the choices are listed
+
+
+def test_paths_have_no_defaults_outside_dvc_yaml():
+    result = CliRunner().invoke(app, ["transforms", "--raw", "data/raw"])
+    assert result.exit_code == 2
+    assert "--out" in result.output
 
 
 def test_console_entry_point_runs_as_module():

@@ -9,11 +9,11 @@ from scipy.spatial.transform import Rotation
 
 from peginhole import schemas
 from peginhole.errors import InputError
-from peginhole.maths.features import GeometricFeatures, inverse_geometric_features
+from peginhole.maths.features import R_ALIGNED, GeometricFeatures, inverse_geometric_features
 from peginhole.stages.features import run_features
 from peginhole.stages.transforms import run_transforms
 
-from conftest import leftovers
+from conftest import leftovers, replace
 
 
 @pytest.fixture
@@ -22,8 +22,8 @@ def poses_path(raw_dir, params, tmp_path):
     return tmp_path / "poses" / "poses.parquet"
 
 
-def test_feature_tables(poses_path, tmp_path):
-    run_features(poses_path, tmp_path / "features")
+def test_feature_tables(poses_path, params, tmp_path):
+    run_features(params, poses_path, tmp_path / "features")
     geo = pd.read_parquet(tmp_path / "features" / "geometric.parquet")
     cart = pd.read_parquet(tmp_path / "features" / "cartesian.parquet")
     assert list(geo.columns) == list(schemas.GEOMETRIC)
@@ -39,9 +39,12 @@ def test_feature_tables(poses_path, tmp_path):
     # Cartesian: the peg in the hole frame
     np.testing.assert_allclose(cart[["px", "py", "pz"]].to_numpy(),
                                poses[list(schemas.PEG_POSE[:3])].to_numpy())
+    # relative encoding: the rotation vector of R0^T R, near zero tilt for an aligned peg
     R_c = Rotation.from_rotvec(cart[["rx", "ry", "rz"]].to_numpy(copy=True)).as_matrix()
     R_peg = Rotation.from_quat(poses[list(schemas.PEG_POSE[3:])].to_numpy(copy=True)).as_matrix()
-    np.testing.assert_allclose(R_c, R_peg, atol=1e-9)
+    np.testing.assert_allclose(R_ALIGNED @ R_c, R_peg, atol=1e-9)
+    ends_c = cart.groupby("demo").tail(10)
+    assert np.degrees(np.hypot(ends_c.rx, ends_c.ry).max()) < 1.0  # tilt lives in (rx, ry)
     # every demonstration ends inserted: z near -depth, x and β small
     ends = geo.groupby("demo").tail(10)
     assert np.all(np.abs(ends.z + 0.012) < 1e-3)
@@ -62,14 +65,28 @@ def test_feature_tables(poses_path, tmp_path):
      r"column 'time', demo 'demo_000': expected timestamps increasing"),
     (lambda d: d.iloc[0:0], r"rows: expected at least one row"),
 ])
-def test_bad_poses(poses_path, tmp_path, edit, match):
+def test_bad_poses(poses_path, params, tmp_path, edit, match):
     edit(pd.read_parquet(poses_path)).to_parquet(poses_path, index=False)
     with pytest.raises(InputError, match=r"poses\.parquet: " + match):
-        run_features(poses_path, tmp_path / "features")
+        run_features(params, poses_path, tmp_path / "features")
     assert leftovers(tmp_path / "features") == []
 
 
-def test_missing_poses_file(tmp_path):
+def test_missing_poses_file(params, tmp_path):
     with pytest.raises(InputError, match=r"nothing\.parquet: file: expected an existing Parquet"):
-        run_features(tmp_path / "nothing.parquet", tmp_path / "features")
+        run_features(params, tmp_path / "nothing.parquet", tmp_path / "features")
     assert leftovers(tmp_path / "features") == []
+
+
+def test_absolute_rotation_encoding_is_the_01_variant(poses_path, params, tmp_path):
+    """``features.cartesian_rotation: absolute``: the rotation vector of R itself."""
+    run_features(replace(params, "features", cartesian_rotation="absolute"), poses_path,
+                 tmp_path / "features")
+    cart = pd.read_parquet(tmp_path / "features" / "cartesian.parquet")
+    poses = pd.read_parquet(poses_path)
+    R_c = Rotation.from_rotvec(cart[["rx", "ry", "rz"]].to_numpy(copy=True)).as_matrix()
+    R_peg = Rotation.from_quat(poses[list(schemas.PEG_POSE[3:])].to_numpy(copy=True)).as_matrix()
+    np.testing.assert_allclose(R_c, R_peg, atol=1e-9)
+    ends = cart.groupby("demo").tail(10)
+    np.testing.assert_allclose(np.linalg.norm(ends[["rx", "ry", "rz"]], axis=1), np.pi,
+                               atol=0.05)  # aligned pegs sit at the branch cut

@@ -8,7 +8,6 @@ import pandas as pd
 import pytest
 
 from peginhole import schemas
-from peginhole.config import Params
 from peginhole.control.actions import apply_action
 from peginhole.control.kinematic import kinematic_rollout
 from peginhole.maths import se3
@@ -20,7 +19,9 @@ from peginhole.stages.features import run_features
 from peginhole.stages.transforms import run_transforms
 from peginhole.task_space import peg_pose, sample_task_space, tilt_of
 
-PARAMS = Params()
+from conftest import small_params
+
+PARAMS = small_params(demos={"n_demos": 10, "duration_min_s": 4.0, "duration_max_s": 8.0})
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +30,7 @@ def pipeline(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("knowledge")
     run_demos(PARAMS, tmp / "raw")
     run_transforms(PARAMS, tmp / "raw", tmp / "poses")
-    run_features(tmp / "poses" / "poses.parquet", tmp / "features")
+    run_features(PARAMS, tmp / "poses" / "poses.parquet", tmp / "features")
     return tmp
 
 
@@ -49,7 +50,7 @@ def _demo_states(pipeline):
     poses = pd.read_parquet(pipeline / "poses" / "poses.parquet")
     R = se3.quat_to_matrix(poses[list(schemas.PEG_POSE[3:])].to_numpy())
     p = poses[list(schemas.PEG_POSE[:3])].to_numpy()
-    inserted = p[:, 2] <= -(PARAMS.parts.depth_m - PARAMS.check.depth_tolerance_m)
+    inserted = p[:, 2] <= -(PARAMS.parts.depth_m - PARAMS.success.depth_tolerance_m)
     return R[~inserted], p[~inserted]
 
 
@@ -89,7 +90,8 @@ def _check(pipeline, representation, method):
     model = _model(pipeline, representation, method)
     R0, p0 = peg_pose(sample_task_space(rng_for(PARAMS.base.seed, "check"),
                                         PARAMS.check.n_states, PARAMS.task_space))
-    return kinematic_rollout(model, R0, p0, method, PARAMS.control, PARAMS.check, PARAMS.parts)
+    return kinematic_rollout(model, R0, p0, method, PARAMS.control, PARAMS.check, PARAMS.parts,
+                             PARAMS.success)
 
 
 def test_kinematic_check_defaults_insert_cleanly(pipeline):
@@ -100,6 +102,6 @@ def test_kinematic_check_defaults_insert_cleanly(pipeline):
 
 def test_kinematic_check_literal_reading_is_worse(pipeline):
     """The negative case: the paper read literally (SPEC §4a) does not insert cleanly."""
-    result = _check(pipeline, "geometric", PARAMS.method.literal())
+    result = _check(pipeline, "geometric", PARAMS.method_for("literal"))
     print("geometric, literal reading:", result.summary())
     assert result.clean.mean() < 0.5

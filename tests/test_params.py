@@ -1,25 +1,63 @@
-"""Params: the repository's params.yaml is complete and valid; bad values fail early."""
+"""Params: params.yaml is complete, valid and equal to the code defaults; bad values and
+bad table entries fail early with the key, what was expected and what was found."""
 
 from __future__ import annotations
 
 import pytest
 import yaml
 
-from peginhole.config import Params, load_params, params_from_dict, params_to_dict
+from peginhole.config import (
+    ControlMode,
+    Controller,
+    Params,
+    load_params,
+    params_from_dict,
+    params_to_dict,
+    section_defaults,
+)
 from peginhole.errors import ParamsError
 
-from conftest import REPO
+from conftest import REPO, repo_params_dict
+
+TABLES = ("readings", "datasets", "experiments")
 
 
-def test_repository_params_load_and_list_every_key():
-    params = load_params(REPO / "params.yaml")
+def test_repository_params_load_and_equal_the_code_defaults():
+    """Every section with defaults in code has them exactly as params.yaml writes them."""
     on_disk = yaml.safe_load((REPO / "params.yaml").read_text())
-    assert {s: set(v) for s, v in on_disk.items()} == {
-        s: set(v) for s, v in params_to_dict(params).items()}
+    defaults = section_defaults()
+    assert set(on_disk) == set(defaults) | set(TABLES)
+    for section, values in defaults.items():
+        assert on_disk[section] == values, section
+    params = load_params(REPO / "params.yaml")
+    loaded = params_to_dict(params)
+    for section in on_disk:
+        if section != "experiments":
+            assert loaded[section] == on_disk[section], section
+
+
+def test_tables_and_their_axes():
+    params = load_params(REPO / "params.yaml")
+    assert set(params.readings) == {"default", "literal"}
+    literal = params.method_for("literal")
+    assert (literal.use_alpha, literal.final_target, literal.clip_gain, literal.max_back) == (
+        True, "conditioned", False, -1)
+    assert params.method_for("default") == params.method
+    keys = [k for _, k, _ in params.experiments.items()]
+    assert len(keys) == len(set(keys))
+    exp_1 = params.experiments.get("exp_1")
+    assert exp_1.controller is Controller.POLICY
+    assert exp_1.control_modes == (ControlMode.IMPEDANCE, ControlMode.POSITION)
+    for group, key, e in params.experiments.items():
+        if group == "policy":
+            d = params.datasets[e.dataset]
+            assert (e.representation, e.reading) == (d.representation, d.reading), key
 
 
 def test_defaults_round_trip_through_dict():
     assert params_from_dict(params_to_dict(Params())) == Params()
+    params = load_params(REPO / "params.yaml")
+    assert params_from_dict(params_to_dict(params)) == params
 
 
 @pytest.mark.parametrize(("data", "match"), [
@@ -29,6 +67,7 @@ def test_defaults_round_trip_through_dict():
     ({"demos": {"rate_hz": "fast"}}, r"demos\.rate_hz: expected a number, found 'fast'"),
     ({"demos": {"tremor_band_hz": [5.0, 70.0]}}, r"demos\.tremor_band_hz: expected a band"),
     ({"demos": {"nd_demos": 3}}, r"demos\.nd_demos: expected one of \["),
+    ({"demos": {"format": "trc"}}, r"demos\.format: expected one of 'auto', 'project', 'c3d'"),
     ({"demo": {"n_demos": 3}}, r"demo: expected one of the sections"),
     ({"parts": {"clearance_m": 0.0}}, r"parts\.clearance_m: expected a diametral clearance"),
     ({"parts": {"peg_diameter_m": 20.0}}, r"parts\.peg_diameter_m: expected a diameter in "
@@ -36,13 +75,63 @@ def test_defaults_round_trip_through_dict():
     ({"task_space": {"offset_min_m": 0.02, "offset_max_m": 0.01}},
      r"task_space\.offset_max_m: expected a length in \[offset_min_m, 0\.5\) m"),
     ({"transforms": {"long_gap": "ignore"}},
-     r"transforms\.long_gap: expected 'drop' or 'split', found 'ignore'"),
+     r"transforms\.long_gap: expected one of 'drop', 'split', found 'ignore'"),
     ({"transforms": {"smoothing_window_s": -1}}, r"transforms\.smoothing_window_s"),
     ({"base": {"seed": True}}, r"base\.seed: expected an integer, found True"),
+    ({"sim": {"controller": "torque"}}, r"sim\.controller: expected one of 'impedance', "
+                                        r"'position', found 'torque'"),
+    ({"train": {"eval_every": 10**6}}, r"train\.eval_every: expected an integer in "
+                                       r"\[1, gradient_steps\]"),
+    ({"eval": {"executor": "ray"}}, r"eval\.executor: expected one of 'process', 'dask'"),
+    ({"robustness": {"state_noise": [0.0, -1.0]}}, r"robustness\.state_noise: expected "
+                                                   r"standard deviations"),
 ])
 def test_bad_params_name_key_expected_and_found(data, match):
     with pytest.raises(ParamsError, match=r"^params\.yaml: " + match):
         params_from_dict(data)
+
+
+def _table_error(edit, match):
+    data = repo_params_dict()
+    edit(data)
+    with pytest.raises(ParamsError, match=r"^params\.yaml: " + match):
+        params_from_dict(data)
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (lambda d: d["readings"].update(literl={"use_alfa": True}),
+     r"readings\.literl\.use_alfa: expected one of the method keys"),
+    (lambda d: d["readings"]["literal"].update(stage_cov_floor=-1),
+     r"readings\.literal\.stage_cov_floor: expected a standard deviation in \[0, 10\]"),
+    (lambda d: d["readings"].update(policies={}), r"readings\.policies: expected a name other"),
+    (lambda d: d["datasets"]["exp_1"].update(reading="literl"),
+     r"datasets\.exp_1\.reading: expected one of the readings \['default', 'literal'\], "
+     r"found 'literl'"),
+    (lambda d: d["datasets"]["exp_1"].update(labels="demo"),
+     r"datasets\.exp_1\.labels: expected one of 'knowledge', 'demo_target'"),
+    (lambda d: d["experiments"]["policy"]["exp_1"].update(dataset="exp_9"),
+     r"experiments\.policy\.exp_1\.dataset: expected one of the datasets"),
+    (lambda d: d["experiments"]["policy"]["gen_1"].update(reading="literal"),
+     r"experiments\.policy\.gen_1\.reading: expected 'default' \(the reading of dataset exp_1\)"),
+    (lambda d: d["experiments"]["skill"]["exp_4"].update(controller="policy"),
+     r"experiments\.skill\.exp_4\.controller: expected one of 'knowledge', 'trajectory'"),
+    (lambda d: d["experiments"]["skill"]["exp_4"].update(reading="literl"),
+     r"experiments\.skill\.exp_4\.reading: expected one of the readings"),
+    (lambda d: d["experiments"]["policy"]["exp_2"].update(peg_diameter_m=0.5),
+     r"experiments\.policy\.exp_2\.peg_diameter_m: expected a diameter"),
+    (lambda d: d["experiments"]["policy"]["exp_2"].update(control_modes=["impedance"] * 2),
+     r"experiments\.policy\.exp_2\.control_modes: expected a non-empty list of distinct"),
+    (lambda d: d["experiments"]["policy"]["exp_2"].update(control_modes=["impedence"]),
+     r"experiments\.policy\.exp_2\.control_modes\[0\]: expected one of 'impedance'"),
+    (lambda d: d["experiments"]["policy"]["exp_2"].pop("description"),
+     r"experiments\.policy\.exp_2\.description: expected a value \(no default\)"),
+    (lambda d: d["experiments"]["skill"].update(exp_1=d["experiments"]["skill"]["exp_4"]),
+     r"experiments\.skill\.exp_1: expected a key used once across the groups"),
+    (lambda d: d["robustness"].update(controllers=["exp_1", "exp_9"]),
+     r"robustness\.controllers: expected keys of experiments"),
+])
+def test_bad_table_entries(edit, match):
+    _table_error(edit, match)
 
 
 def test_load_params_reports_the_file(tmp_path):

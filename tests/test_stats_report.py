@@ -1,43 +1,130 @@
-"""Wilson intervals and the report's text."""
+"""Wilson intervals, exact McNemar tests, Holm, and the report's comparisons and text."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pandas as pd
 import pytest
 
-from peginhole.reporting.report import markdown, ranking_text
-from peginhole.reporting.stats import wilson_interval
+from peginhole.reporting.report import (
+    Result,
+    claim_verdicts,
+    compare,
+    comparisons,
+    label,
+    markdown,
+    ranking,
+)
+from peginhole.reporting.stats import holm, mcnemar_exact, wilson_interval
+
+Z95 = 1.959963984540054
 
 
-def test_wilson_known_values_and_properties():
-    low, high = wilson_interval(0, 10)
-    assert low == 0.0
-    assert high == pytest.approx(3.8415 / 13.8415, abs=1e-4)  # z^2 / (n + z^2)
-    # oracle: the interval's ends solve (p_hat - p)^2 = z^2 p (1 - p) / n for p
-    z, n, k = 1.959963984540054, 500, 450
-    roots = np.sort(np.roots([1 + z * z / n, -(2 * k / n + z * z / n), (k / n) ** 2]).real)
-    assert wilson_interval(k, n) == pytest.approx(tuple(roots), abs=1e-12)
-    for k in (0, 3, 250, 497, 500):
-        lo, hi = wilson_interval(k, 500)
-        assert 0.0 <= lo <= k / 500 <= hi <= 1.0
+def _wilson_closed_form(k: int, n: int) -> tuple[float, float]:
+    """The 0.1 hand-written Wilson interval: the oracle the scipy version must equal."""
+    p = k / n
+    denom = 1.0 + Z95 * Z95 / n
+    centre = (p + Z95 * Z95 / (2 * n)) / denom
+    half = Z95 * math.sqrt(p * (1 - p) / n + Z95 * Z95 / (4 * n * n)) / denom
+    return (0.0 if k == 0 else max(0.0, centre - half), 1.0 if k == n else min(1.0, centre + half))
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 10), (3, 10), (250, 500), (450, 500), (497, 500),
+                                      (500, 500), (1, 1500)])
+def test_wilson_from_scipy_equals_the_closed_form(k, n):
+    assert wilson_interval(k, n) == pytest.approx(_wilson_closed_form(k, n), abs=1e-12)
+
+
+def test_wilson_properties():
     assert wilson_interval(5, 0) == (0.0, 1.0)
     narrow, wide = wilson_interval(90, 100), wilson_interval(9, 10)
     assert narrow[1] - narrow[0] < wide[1] - wide[0]
+    # the interval's ends solve (p_hat - p)^2 = z^2 p (1 - p) / n
+    n, k = 500, 450
+    roots = np.sort(np.roots([1 + Z95 * Z95 / n, -(2 * k / n + Z95 * Z95 / n), (k / n) ** 2]).real)
+    assert wilson_interval(k, n) == pytest.approx(tuple(roots), abs=1e-12)
 
 
-def _m(rate, lo, hi, d=0.02):
-    return {"success_rate": rate, "wilson_low": lo, "wilson_high": hi, "peg_diameter_m": d,
-            "mean_steps_to_success": 40.0, "failure_reasons": {"jam": 3}}
+def test_mcnemar_exact_against_the_binomial_closed_form():
+    a = np.array([1, 1, 1, 1, 1, 1, 0, 0, 1, 0], bool)
+    b = np.array([0, 0, 0, 0, 0, 1, 1, 0, 1, 0], bool)
+    t = mcnemar_exact(a, b)
+    assert (t.n, t.both, t.only_a, t.only_b, t.neither) == (10, 2, 5, 1, 2)
+    # two-sided exact: 2 * P(X <= 1), X ~ Bin(6, 1/2)
+    assert t.p_value == pytest.approx(2 * (1 + 6) / 2**6, abs=1e-12)
+    assert mcnemar_exact(a, a).p_value == 1.0
+    with pytest.raises(ValueError, match="equal shapes"):
+        mcnemar_exact(a, b[:5])
 
 
-def test_ranking_and_table():
-    metrics = {"exp_1": _m(0.95, 0.93, 0.97), "exp_3": _m(0.90, 0.87, 0.92),
-               "exp_2": _m(0.5, 0.45, 0.55), "exp_4": _m(0.4, 0.36, 0.44),
-               "exp_5": _m(0.41, 0.37, 0.45)}
-    text = ranking_text(metrics)
-    assert "Observed ranking: EXP_1 > EXP_3 > EXP_2 > EXP_5 > EXP_4" in text
-    assert "EXP_1 is best, as in the paper." in text
-    assert "EXP_5/EXP_4" in text
-    md = markdown(metrics, ["figures/x.png"])
-    assert "| EXP_1 | geometric ProMP + BC | 20 mm | 95.0% | [93.0%, 97.0%] | 40.0 | jam 3 |" in md
+def test_holm_adjustment():
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert holm([0.5]) == [0.5]
+
+
+def _episodes(success_by_seed: dict[int, np.ndarray]) -> pd.DataFrame:
+    return pd.concat([pd.DataFrame({"seed": s, "state_id": np.arange(len(v)), "success": v})
+                      for s, v in success_by_seed.items()], ignore_index=True)
+
+
+def _result(key: str, experiment: str, success_by_seed: dict[int, np.ndarray]) -> Result:
+    ep = _episodes(success_by_seed)
+    return Result(key, {"experiment": experiment, "success_rate": float(ep.success.mean())}, ep)
+
+
+def test_paired_comparison_pairs_seeds_and_takes_the_largest_p():
+    rng = np.random.default_rng(0)
+    base = rng.random(200) < 0.5
+    good = {k: base | (rng.random(200) < 0.6) for k in range(3)}
+    bad = {0: base & (rng.random(200) < 0.5)}
+    c = compare(_result("exp_1", "exp_1", good), _result("exp_4", "exp_4", bad))
+    assert [(t["seed_a"], t["seed_b"]) for t in c["pairings"]] == [(0, 0), (1, 0), (2, 0)]
+    assert c["p_value"] == max(t["p_value"] for t in c["pairings"])
+    assert c["better"] == "exp_1"
+    assert c["p_value"] < 1e-6
+    both_seeded = compare(_result("a", "exp_1", good), _result("b", "exp_2", good))
+    assert [(t["seed_a"], t["seed_b"]) for t in both_seeded["pairings"]] == [(0, 0), (1, 1),
+                                                                             (2, 2)]
+    assert both_seeded["p_value"] == 1.0  # identical outcomes: no discordant pair
+
+
+def test_disagreeing_seeds_are_not_a_difference():
+    x = np.array([True] * 30 + [False] * 30)
+    a = _result("a", "exp_1", {0: x, 1: ~x})
+    b = _result("b", "exp_4", {0: ~x})
+    assert compare(a, b)["p_value"] == 1.0
+
+
+def test_ranking_claims_and_table():
+    rng = np.random.default_rng(1)
+    n = 300
+    results = {
+        "exp_1": _result("exp_1", "exp_1", {k: rng.random(n) < 0.97 for k in range(3)}),
+        "exp_3": _result("exp_3", "exp_3", {k: rng.random(n) < 0.5 for k in range(3)}),
+        "exp_4": _result("exp_4", "exp_4", {0: rng.random(n) < 0.96}),
+        "exp_4_trajectory": _result("exp_4_trajectory", "exp_4", {0: rng.random(n) < 0.2}),
+    }
+    comps = comparisons(results)
+    assert len(comps) == 6
+    assert all(0 <= c["p_holm"] <= 1 and c["p_holm"] >= c["p_value"] for c in comps)
+    text = ranking(results, comps, list(results))
+    assert text.startswith("EXP_1 ≈ EXP_4 > EXP_3 > EXP_4 (trajectory)")
+    verdicts = "\n".join(claim_verdicts(results, comps))
+    assert "beats naive BC (EXP_3), which comes close behind: **supported**" in verdicts
+    assert "beats the geometric ProMP alone (EXP_4): **not separated**" in verdicts
+    assert label("exp_1_literal", {"experiment": "exp_1"}) == "EXP_1 (literal)"
+    for key, r in results.items():
+        r.metrics.update(controller="policy", reading="default", peg_diameter_m=0.02,
+                         description=key, wilson_low=0.1, wilson_high=0.9,
+                         per_seed=[0.9, 1.0] if key != "exp_4" else None,
+                         mean_steps_to_success=40.0, failure_reasons={"jam": 3},
+                         contact={"n_successes": 5, "share_with_contact": 0.5,
+                                  "peak_force_median_n": 12.0, "peak_force_p95_n": 30.0})
+    md = markdown({"impedance": results}, {"impedance": comps}, list(results),
+                  ["figures/x.png"], [])
+    assert "## Control mode: impedance" in md
+    assert "| EXP_4 | exp_4 | default | 20 mm |" in md
+    assert "90.0-100.0% (2) | 40.0 | jam 3 | 50.0%, peak 12 / 30 N |" in md
     assert "![x](figures/x.png)" in md

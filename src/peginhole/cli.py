@@ -1,8 +1,10 @@
-"""The ``peginhole`` command line: one sub-command per pipeline stage.
+"""The ``peginhole`` command line: one sub-command per pipeline stage, and tools.
 
-``dvc.yaml`` calls these same commands with the paths it wires, so a stage run by
-hand is the stage DVC runs. Errors a user can cause are printed as one line without
-a traceback, and the command exits with status 2.
+``dvc.yaml`` calls these same commands with the paths it wires (no command has a
+default path: ``dvc.yaml`` is the one place the pipeline's paths are written), so a
+stage run by hand is the stage DVC runs. ``--params`` (before the sub-command) names
+the parameter file, read and validated once. Errors a user can cause are printed as
+one line without a traceback, and the command exits with status 2.
 """
 
 from __future__ import annotations
@@ -17,12 +19,13 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from peginhole.config import CaptureFormat
 from peginhole.errors import PegInHoleError
 
 app = typer.Typer(
     name="peginhole",
     help="ProMP-augmented behavioural cloning for peg-in-hole assembly (Zang et al. 2023): "
-    "run single stages of the DVC pipeline by hand.",
+    "run single stages of the DVC pipeline by hand, import recordings, export datasets.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -32,54 +35,106 @@ log = logging.getLogger("peginhole")
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-ParamsOpt = Annotated[Path, typer.Option("--params", help="Parameter file (params.yaml).")]
+
+class _ParamsFile:
+    """The parameter file of this invocation, loaded and validated on first use."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._params = None
+
+    def get(self):
+        if self._params is None:
+            from peginhole.config import load_params
+
+            self._params = load_params(self.path)
+        return self._params
+
+
+_PARAMS = _ParamsFile(Path("params.yaml"))
+
+
+@app.callback()
+def _main(params: Annotated[Path, typer.Option(
+        "--params", help="Parameter file (validated before any work).")] = Path("params.yaml"),
+          ) -> None:
+    _PARAMS.path = params
+    _PARAMS._params = None
+
+
+def params():
+    """The validated :class:`~peginhole.config.Params` of this invocation."""
+    return _PARAMS.get()
+
+
+def _table_key(table: str, key: str, keys: list[str]) -> str:
+    """``key`` if the params table ``table`` has it; else the one-line user error."""
+    from peginhole.errors import ParamsError
+
+    if key not in keys:
+        what = {"readings": "a reading", "datasets": "a dataset",
+                "experiments": "an experiment"}[table]
+        raise ParamsError(_PARAMS.path, table, f"{what} named {key!r} (one of {keys})")
+    return key
+
+
+def _reading(name: str) -> str:
+    return _table_key("readings", name, list(params().readings))
 
 
 def _stage(func: F) -> F:
-    """Run a stage with logging and timing; turn user errors into a one-line message."""
+    """Run a command with logging and timing; turn user errors into a one-line message."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from peginhole.interrupts import interruptible
+
         logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
         start = time.perf_counter()
         try:
-            result = func(*args, **kwargs)
+            with interruptible():
+                result = func(*args, **kwargs)
         except PegInHoleError as err:
             typer.echo(f"error: {err}", err=True)
             raise typer.Exit(code=2) from None
+        except KeyboardInterrupt:
+            typer.echo(f"{func.__name__}: interrupted; nothing written", err=True)
+            raise typer.Exit(code=130) from None
         log.info("%s: done in %.2f s", func.__name__, time.perf_counter() - start)
         return result
 
     return wrapper  # type: ignore[return-value]
 
 
+def _path(help_text: str) -> Any:
+    """A path option without a default (``dvc.yaml`` or the user gives it)."""
+    return typer.Option(help=help_text, show_default=False)
+
+
+Reading = Annotated[str, typer.Argument(help="A reading of params.yaml's readings table "
+                                             "(default, literal, ...).", show_default=False)]
+
+
 @app.command()
 @_stage
-def demos(
-    out: Annotated[Path, typer.Option(help="Folder to write the raw demonstrations into.")] = Path(
-        "data/raw"),
-    params: ParamsOpt = Path("params.yaml"),
-) -> None:
+def demos(out: Annotated[Path, _path("Folder to write the raw demonstrations into.")]) -> None:
     """Stage demos: raw marker CSVs + rigid_bodies.json (+ truth.parquet if synthetic).
 
     With demos.source = synthetic, a seeded synthetic human demonstrator and a
     simulated motion-capture system write demos.n_demos demonstrations; otherwise the
-    recorded CSVs in the folder demos.source are validated and copied.
+    recordings in the folder demos.source (project CSVs, C3D, Motive or Nexus exports,
+    demos.format, demos.label_map) are validated and written in the project's schema.
     """
-    from peginhole.config import load_params
     from peginhole.stages.demos import run_demos
 
-    run_demos(load_params(params), out)
+    run_demos(params(), out)
 
 
 @app.command()
 @_stage
 def transforms(
-    raw: Annotated[Path, typer.Option(help="Folder of raw demonstrations (stage demos).")] = Path(
-        "data/raw"),
-    out: Annotated[Path, typer.Option(help="Folder for poses.parquet and report.json.")] = Path(
-        "data/poses"),
-    params: ParamsOpt = Path("params.yaml"),
+    raw: Annotated[Path, _path("Folder of raw demonstrations (stage demos).")],
+    out: Annotated[Path, _path("Folder for poses.parquet and report.json.")],
 ) -> None:
     """Stage transforms: rigid-body fits, gap handling, SE(3) smoothing -> poses.parquet.
 
@@ -87,219 +142,263 @@ def transforms(
     rejection), interpolates gaps up to transforms.max_gap_frames, drops or splits at
     longer ones (transforms.long_gap), smooths over transforms.smoothing_window_s.
     """
-    from peginhole.config import load_params
     from peginhole.stages.transforms import run_transforms
 
-    run_transforms(load_params(params), raw, out)
+    run_transforms(params(), raw, out)
 
 
 @app.command()
 @_stage
 def features(
-    poses: Annotated[Path, typer.Option(help="poses.parquet (stage transforms).")] = Path(
-        "data/poses/poses.parquet"),
-    out: Annotated[Path, typer.Option(help="Folder for geometric.parquet and "
-                                           "cartesian.parquet.")] = Path("data/features"),
+    poses: Annotated[Path, _path("poses.parquet (stage transforms).")],
+    out: Annotated[Path, _path("Folder for geometric.parquet and cartesian.parquet.")],
 ) -> None:
     """Stage features: geometric features {x, z, alpha, beta, phi, theta, s} and Cartesian ones.
 
-    Geometric features of the hole in the peg frame (SPEC §3 reading of Eqs. 1-8), and
-    the peg pose in the hole frame as position + rotation vector.
+    Geometric features of the hole in the peg frame (Eqs. 1-8, docs/method.md), and
+    the peg pose in the hole frame as position + rotation vector
+    (features.cartesian_rotation).
     """
     from peginhole.stages.features import run_features
 
-    run_features(poses, out)
+    run_features(params(), poses, out)
 
 
 @app.command()
 @_stage
 def align(
-    features: Annotated[Path, typer.Option(help="Folder of geometric.parquet and "
-                                                "cartesian.parquet (stage features).")] = Path(
-        "data/features"),
-    out: Annotated[Path, typer.Option(help="Folder for the aligned sets, alignment.json "
-                                           "and paths.parquet.")] = Path("data/aligned"),
-    params: ParamsOpt = Path("params.yaml"),
+    reading: Reading,
+    features: Annotated[Path, _path("Folder of the feature tables (stage features).")],
+    out: Annotated[Path, _path("Folder for the aligned sets, alignment.json, paths.parquet.")],
 ) -> None:
     """Stage align: DTW alignment onto the medoid demonstration, resampled to align.n_points.
 
     The DTW distance (Eq. 9) uses the standardised features of each representation;
-    alpha only with method.use_alpha.
+    alpha only if the reading sets use_alpha.
     """
-    from peginhole.config import load_params
     from peginhole.stages.align import run_align
 
-    run_align(load_params(params), features, out)
+    run_align(params(), _reading(reading), features, out)
 
 
 @app.command()
 @_stage
 def models(
-    aligned: Annotated[Path, typer.Option(help="Folder of the aligned sets (stage align).")] = Path(
-        "data/aligned"),
-    out: Annotated[Path, typer.Option(help="Folder for <representation>.npz/.json.")] = Path(
-        "models"),
-    params: ParamsOpt = Path("params.yaml"),
+    reading: Reading,
+    aligned: Annotated[Path, _path("Folder of the reading's aligned sets (stage align).")],
+    out: Annotated[Path, _path("Folder for <representation>.npz/.json.")],
 ) -> None:
     """Stage models: ProMP (Eqs. 10-11) and time stages (Eq. 14) per representation.
 
     models.n_basis RBFs per dimension, ridge weights, weight distribution by maximum
     likelihood; stages by models.l_thre / models.t_thre, a Gaussian per stage.
     """
-    from peginhole.config import load_params
     from peginhole.stages.models import run_models
 
-    run_models(load_params(params), aligned, out)
+    run_models(params(), _reading(reading), aligned, out)
 
 
 @app.command("model-figures")
 @_stage
 def model_figures(
-    aligned: Annotated[Path, typer.Option(help="Folder of the aligned sets.")] = Path(
-        "data/aligned"),
-    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the models.")] = Path(
-        "models"),
-    out: Annotated[Path, typer.Option(help="Folder for the PNG figures.")] = Path(
-        "reports/figures"),
-    params: ParamsOpt = Path("params.yaml"),
+    reading: Reading,
+    aligned: Annotated[Path, _path("Folder of the reading's aligned sets.")],
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the reading's models.",
+                                             show_default=False)],
+    out: Annotated[Path, _path("Folder for the PNG figures.")],
 ) -> None:
     """Stage model_figures: aligned demonstrations, ProMP mean +- 2 sigma and samples, stages.
 
     Analogues of the paper's Figs. 5-8 for both representations.
     """
-    from peginhole.config import load_params
     from peginhole.stages.model_figures import run_model_figures
 
-    run_model_figures(load_params(params), aligned, models_dir, out)
+    run_model_figures(params(), _reading(reading), aligned, models_dir, out)
 
 
 @app.command()
 @_stage
 def check(
-    features: Annotated[Path, typer.Option(help="Folder of the feature tables.")] = Path(
-        "data/features"),
-    out: Annotated[Path, typer.Option(help="Metrics JSON to write.")] = Path(
-        "reports/kinematic_check.json"),
-    reading: Annotated[str, typer.Option(help="default, literal (the paper read literally, "
-                                              "SPEC 4a) or both.")] = "both",
-    params: ParamsOpt = Path("params.yaml"),
+    reading: Reading,
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the reading's models.",
+                                             show_default=False)],
+    out: Annotated[Path, _path("Metrics JSON to write.")],
 ) -> None:
     """Stage check: closed-loop kinematic check of the knowledge action.
 
     From check.n_states seeded task-space states, apply the knowledge action with
     perfect tracking and no contact for up to check.max_steps steps; count clean
-    insertions and misaligned entries, per representation and reading.
+    insertions and misaligned entries per representation.
     """
-    from peginhole.config import load_params
-    from peginhole.errors import ParamsError
-    from peginhole.stages.check import READINGS, run_check
+    from peginhole.stages.check import run_check
 
-    if reading not in (*READINGS, "both"):
-        raise ParamsError("--reading", "value", "default, literal or both", repr(reading))
-    readings = READINGS if reading == "both" else (reading,)
-    metrics = run_check(load_params(params), features, out, readings)
-    for rep, by_reading in metrics.items():
-        for name, m in by_reading.items():
-            typer.echo(f"{rep:<10} {name:<8} clean insertions "
-                       f"{100 * m['clean_insertion_rate']:5.1f}%  misaligned entries "
-                       f"{100 * m['misaligned_entry_rate']:5.1f}%"
-                       f"  ({m['n_states']} states, {m['n_stages']} stages)")
+    for rep, m in run_check(params(), _reading(reading), models_dir, out).items():
+        typer.echo(f"{rep:<10} {reading:<8} clean insertions "
+                   f"{100 * m['clean_insertion_rate']:5.1f}%  misaligned entries "
+                   f"{100 * m['misaligned_entry_rate']:5.1f}%"
+                   f"  ({m['n_states']} states, {m['n_stages']} stages)")
 
 
 @app.command()
 @_stage
 def augment(
-    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the skill models.")
-                          ] = Path("models"),
-    poses: Annotated[Path, typer.Option(help="poses.parquet (for the naive EXP_3 set).")] = Path(
-        "data/poses/poses.parquet"),
-    features: Annotated[Path, typer.Option(help="Folder of the feature tables (for the "
-                                                "literal-reading dataset).")] = Path(
-        "data/features"),
-    out: Annotated[Path, typer.Option(help="Folder for the datasets.")] = Path("data/bc"),
-    params: ParamsOpt = Path("params.yaml"),
+    dataset: Annotated[str, typer.Argument(help="A key of params.yaml's datasets table.",
+                                           show_default=False)],
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the dataset "
+                                             "reading's models.", show_default=False)],
+    aligned: Annotated[Path, _path("Folder of the dataset reading's aligned sets.")],
+    poses: Annotated[Path, _path("poses.parquet (demonstration labels).")],
+    out: Annotated[Path, _path("The dataset's Parquet file.")],
 ) -> None:
-    """Stage augment: BC datasets EXP_1 (geometric ProMP), EXP_2 (Cartesian), EXP_3 (naive).
+    """Stage augment: one BC dataset (datasets.<name>): knowledge or demonstration labels.
 
-    Knowledge actions along closed-loop roll-outs from augment.n_starts seeded
-    task-space states (plus augment.noisy_copies perturbed copies); the naive set pairs
-    each demonstration state with its increment at the control rate; exp_1_literal
-    uses the paper-literal reading.
+    Knowledge labels along closed-loop roll-outs from augment.n_starts seeded
+    task-space states (plus augment.noisy_copies perturbed copies); demonstration
+    labels from the demonstrations with the knowledge action's target rule
+    (demo_target) or their per-frame increments (demo_per_frame).
     """
-    from peginhole.config import load_params
     from peginhole.stages.augment import run_augment
 
-    run_augment(load_params(params), models_dir, poses, features, out)
+    run_augment(params(), _table_key("datasets", dataset, list(params().datasets)), models_dir,
+                aligned, poses, out)
 
 
 @app.command()
 @_stage
 def train(
-    dataset: Annotated[Path, typer.Option(help="A BC dataset (stage augment).")] = Path(
-        "data/bc/exp_1.parquet"),
-    out: Annotated[Path, typer.Option(help="Folder for the policy files.")] = Path(
-        "models/policies/exp_1"),
-    params: ParamsOpt = Path("params.yaml"),
+    data: Annotated[Path, _path("A BC dataset (stage augment).")],
+    out: Annotated[Path, _path("Folder for the policies, seed_<k>/ each.")],
+    metrics: Annotated[Path, _path("Training metrics JSON to write.")],
+    curves: Annotated[Path, _path("Folder for the training curves, seed_<k>.csv each.")],
 ) -> None:
-    """Stage train: the BC MLP (6 x 100, standardised, MSE, Adam, early stopping).
+    """Stage train: train.seeds BC MLPs (6 x 100, standardised, MSE, Adam).
 
-    Writes weights.pt, policy.pt (TorchScript), policy.json and curve.csv.
+    Every dataset trains for train.gradient_steps; the best validation checkpoint is
+    kept. Writes weights.pt, policy.json, policy.onnx and policy.pt2 per seed.
     """
-    from peginhole.config import load_params
     from peginhole.stages.train import run_train
 
-    run_train(load_params(params), dataset, out)
+    run_train(params(), data, out, metrics, curves)
 
 
 @app.command()
 @_stage
 def evaluate(
-    name: Annotated[str, typer.Option(help="Experiment name (exp_1 ... gen_2).")] = "exp_1",
-    controller: Annotated[str, typer.Option(help="policy (BC) or knowledge (ProMP alone).")
-                          ] = "policy",
-    source: Annotated[Path, typer.Option(help="Policy folder; or, for knowledge, the model "
-                                              "(models/<rep>.npz) or with --reading literal "
-                                              "the feature table.")] = Path(
-        "models/policies/exp_1"),
-    representation: Annotated[str, typer.Option(help="geometric or cartesian (knowledge "
-                                                     "controllers).")] = "geometric",
-    diameter: Annotated[float, typer.Option(help="Peg diameter, m.")] = 0.02,
-    reading: Annotated[str, typer.Option(help="default or literal (SPEC 4a).")] = "default",
-    out: Annotated[Path, typer.Option(help="Folder for episodes/trajectories.parquet.")] = Path(
-        "data/eval/exp_1"),
-    metrics: Annotated[Path, typer.Option(help="Metrics JSON to write.")] = Path(
-        "reports/eval/exp_1.json"),
-    params: ParamsOpt = Path("params.yaml"),
+    experiment: Annotated[str, typer.Argument(help="A key of params.yaml's experiments table.",
+                                              show_default=False)],
+    out: Annotated[Path, _path("Folder for <mode>/episodes.parquet and trajectories.parquet.")],
+    metrics: Annotated[Path, _path("Folder for <mode>.json metrics.")],
+    models_dir: Annotated[Path | None, typer.Option(
+        "--models", help="Folder of the reading's models (skill experiments).",
+        show_default=False)] = None,
+    policies: Annotated[Path | None, _path(
+        "Folder of the dataset's policies (policy experiments).")] = None,
 ) -> None:
     """Stage evaluate: PyBullet roll-outs of one experiment on eval.n_episodes seeded states.
 
-    Writes per-episode results and trajectories (Parquet) and a metrics JSON: success
-    rate, 95% Wilson interval, mean steps to success, failure reasons.
+    Under each of the experiment's control modes, every seed of a policy experiment.
+    Writes per-episode results and trajectories (Parquet) and a metrics JSON per mode:
+    pooled success rate, 95% Wilson interval, per-seed rates, failure reasons, contact
+    statistics.
     """
-    from peginhole.config import load_params
     from peginhole.stages.evaluate import run_evaluate
 
-    run_evaluate(load_params(params), name, controller, source, representation, diameter,
-                 reading, out, metrics)
+    keys = [k for _, k, _ in params().experiments.items()]
+    run_evaluate(params(), _table_key("experiments", experiment, keys), out, metrics, models_dir,
+                 policies)
 
 
 @app.command()
 @_stage
 def report(
-    metrics: Annotated[Path, typer.Option(help="Folder of the metrics JSONs.")] = Path(
-        "reports/eval"),
-    evaluations: Annotated[Path, typer.Option(help="Folder of the evaluation results.")] = Path(
-        "data/eval"),
-    figures: Annotated[Path, typer.Option(help="Folder of the model figures.")] = Path(
-        "reports/figures"),
-    out: Annotated[Path, typer.Option(help="Report folder.")] = Path("reports"),
-    params: ParamsOpt = Path("params.yaml"),
+    evaluations: Annotated[Path, _path("Folder of the evaluation results (data/eval).")],
+    metrics: Annotated[Path, _path("Folder of the evaluation metrics (reports/eval).")],
+    figures: Annotated[Path, _path("Folder of the model figures (reports/figures).")],
+    out: Annotated[Path, _path("Report folder.")],
 ) -> None:
-    """Stage report: report.md and report.html with the success table and the figures."""
-    from peginhole.config import load_params
+    """Stage report: report.md and report.html: tables per control mode, paired tests, figures."""
     from peginhole.stages.report import run_report
 
-    run_report(load_params(params), metrics, evaluations, figures, out)
+    run_report(params(), evaluations, metrics, figures, out)
+
+
+@app.command("import-capture")
+@_stage
+def import_capture(
+    files: Annotated[list[Path], typer.Argument(help="Capture files (C3D, Motive CSV, Nexus "
+                                                     "CSV, or the project's CSV).",
+                                                show_default=False)],
+    label_map: Annotated[Path, typer.Option("--map", help="Label map (YAML): which capture "
+                                            "label is which marker (docs/capture.md).",
+                                            show_default=False)],
+    bodies: Annotated[Path, _path("rigid_bodies.json: the markers in each body frame.")],
+    out: Annotated[Path, _path("Folder to write demo_<name>.csv and rigid_bodies.json into.")],
+    capture_format: Annotated[CaptureFormat, typer.Option(
+        "--format", help="Format of the files; auto detects it from each file's content.")
+                              ] = CaptureFormat.AUTO,
+) -> None:
+    """Convert motion-capture exports to the project's raw CSV schema, to inspect them.
+
+    Reads every file, picks the peg and hole markers with the label map, turns Y-up
+    captures into Z-up, converts to metres and validates each demonstration as the
+    pipeline would; writes nothing if any file fails.
+    """
+    from peginhole.capture.convert import import_captures
+
+    for path in import_captures(files, label_map, bodies, out, capture_format.value):
+        typer.echo(str(path))
+
+
+@app.command("inspect-capture")
+@_stage
+def inspect_capture(
+    file: Annotated[Path, typer.Argument(help="A capture file.", show_default=False)],
+    capture_format: Annotated[CaptureFormat, typer.Option(
+        "--format", help="Format of the file; auto detects it from its content.")
+                              ] = CaptureFormat.AUTO,
+) -> None:
+    """Print a capture's format, rate, frames, markers and missing samples.
+
+    For a Motive export with rigid bodies, also the difference between the project's
+    rigid fit of each body's markers and Motive's own pose.
+    """
+    from peginhole.capture import check_rigid_fit, read_capture, rigid_body_poses
+
+    c = read_capture(file, capture_format.value)
+    typer.echo(f"{file}: {c.format}, {c.rate_hz:g} Hz, {len(c.time)} frames, "
+               f"{len(c.labels)} markers, {int(c.missing.sum())} missing samples, "
+               f"units {c.source_units}, {c.up_axis} up")
+    for label, missing in zip(c.labels, c.missing.sum(axis=0), strict=True):
+        typer.echo(f"  {label}: {int(missing)} missing")
+    if c.format == "motive":
+        for name in rigid_body_poses(file):
+            s = check_rigid_fit(file, name).summary()
+            typer.echo(f"  rigid body {name}: fit vs Motive over {s['frames']} frames: "
+                       f"position RMS {s['position_rms_mm']:.3f} mm (max "
+                       f"{s['position_max_mm']:.3f}), rotation RMS "
+                       f"{s['rotation_rms_deg']:.3f} deg (max {s['rotation_max_deg']:.3f})")
+
+
+@app.command("export-lerobot")
+@_stage
+def export_lerobot(
+    dataset: Annotated[Path, typer.Argument(help="A BC dataset (stage augment).",
+                                            show_default=False)],
+    out: Annotated[Path, _path("Folder for the LeRobot v3.0 dataset.")],
+    fps: Annotated[float | None, typer.Option(help="Frames per second; default: the control "
+                                              "rate, 1 / (sim.substeps * sim.time_step_s).",
+                                              show_default=False)] = None,
+    task: Annotated[str, typer.Option(help="The task's text.")
+                    ] = "insert the peg into the hole",
+) -> None:
+    """Write a BC dataset as a LeRobot v3.0 dataset (Parquet and meta/), with pyarrow alone."""
+    from peginhole.export.lerobot import export_lerobot as export
+
+    if fps is None:
+        p = params()
+        fps = 1.0 / (p.sim.substeps * p.sim.time_step_s)
+    export(dataset, out, fps, task)
+    typer.echo(f"{dataset} -> {out}")
 
 
 def main() -> None:

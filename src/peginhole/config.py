@@ -1,36 +1,143 @@
 """Typed, validated parameters loaded from ``params.yaml``.
 
-Each section of ``params.yaml`` maps to a frozen dataclass that checks its values
-in ``__post_init__``; :func:`load_params` turns any violation into a
-:class:`~peginhole.errors.ParamsError` naming the file, the key, what was expected
-and what was found, before any stage does work. Lengths are metres, angles
-radians, times seconds, rates hertz.
+Each section of ``params.yaml`` maps to a frozen dataclass. A field's validation
+rule sits next to it (:func:`param`), and one generic loader (:func:`params_from_dict`)
+checks every value's type against the field's annotation, then every rule, then the
+cross-table rules of :class:`Params`; any violation becomes a
+:class:`~peginhole.errors.ParamsError` naming the file, the key, what was expected and
+what was found, before any stage does work. Lengths are metres, angles radians,
+times seconds, rates hertz.
+
+Three tables drive the pipeline's axes (``dvc.yaml`` expands them with ``foreach``):
+``readings`` (named overrides of ``method``: the project's reading and the paper read
+literally), ``datasets`` (the BC datasets ``augment`` builds) and ``experiments`` (what
+``evaluate`` runs, grouped by what the controller is made of). They have no defaults in
+code: ``params.yaml`` is the one place they are written.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+import re
+import types
+import typing
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
+from enum import StrEnum
 from pathlib import Path
-from typing import Any, get_type_hints
+from typing import Any
 
 import yaml
 
 from peginhole.errors import ParamsError
 
+# ---- choices -------------------------------------------------------------------------
+
+
+class Controller(StrEnum):
+    """What drives the robot in an experiment."""
+
+    POLICY = "policy"  # a trained BC policy (EXP_1..EXP_3, Gen_1, Gen_2)
+    KNOWLEDGE = "knowledge"  # the knowledge action at every control step (EXP_4/EXP_5)
+    TRAJECTORY = "trajectory"  # the ProMP conditioned once, mean trajectory tracked
+    SCRIPTED = "scripted"  # the scripted reference controller
+
+
+class ControlMode(StrEnum):
+    """How the simulated arm executes a set-point (docs/simulation.md)."""
+
+    IMPEDANCE = "impedance"
+    POSITION = "position"
+
+
+class Representation(StrEnum):
+    """The task representation a skill model lives in."""
+
+    GEOMETRIC = "geometric"
+    CARTESIAN = "cartesian"
+
+
+class Labels(StrEnum):
+    """Where a BC dataset's action labels come from."""
+
+    KNOWLEDGE = "knowledge"  # knowledge actions along closed-loop roll-outs (EXP_1, EXP_2)
+    DEMO_TARGET = "demo_target"  # demonstrations, the knowledge action's target rule (EXP_3)
+    DEMO_PER_FRAME = "demo_per_frame"  # demonstrations, the 0.1 per-frame increments
+
+
+class RotationEncoding(StrEnum):
+    """Rotation part of the Cartesian features."""
+
+    RELATIVE = "relative"  # log(R0ᵀ R): tilt in (rx, ry) near 0, spin in rz
+    ABSOLUTE = "absolute"  # log(R), unwrapped: the 0.1 encoding (branch cut at alignment)
+
+
+class Executor(StrEnum):
+    """Engine that runs the roll-outs."""
+
+    PROCESS = "process"
+    DASK = "dask"
+
+
+class LongGap(StrEnum):
+    DROP = "drop"
+    SPLIT = "split"
+
+
+class FinalTarget(StrEnum):
+    NOMINAL = "nominal"
+    CONDITIONED = "conditioned"
+
+
+class StageTarget(StrEnum):
+    MIDPOINT = "midpoint"
+    START = "start"
+
+
+class DtwMetric(StrEnum):
+    EUCLIDEAN = "euclidean"
+    SQEUCLIDEAN = "sqeuclidean"
+
+
+class CaptureFormat(StrEnum):
+    """Formats of recorded demonstrations (docs/capture.md)."""
+
+    AUTO = "auto"
+    PROJECT = "project"
+    C3D = "c3d"
+    MOTIVE = "motive"
+    NEXUS = "nexus"
+
+
+# ---- the generic machinery -----------------------------------------------------------
+
 
 class _Invalid(Exception):
+    """A value that breaks a rule; ``key`` is its dotted path inside the section."""
+
     def __init__(self, key: str, expected: str, found: Any):
         self.key, self.expected, self.found = key, expected, found
         super().__init__(f"{key}: expected {expected}, found {found!r}")
 
+    def under(self, where: str) -> _Invalid:
+        return _Invalid(f"{where}.{self.key}" if where else self.key, self.expected, self.found)
 
-def _check(obj: Any, key: str, ok: Callable[[Any], bool], expected: str) -> None:
-    value = getattr(obj, key)
-    if not ok(value):
-        raise _Invalid(key, expected, value)
+
+Check = Callable[..., bool]
+
+
+def param(default: Any = dataclasses.MISSING, check: Check | None = None, expected: str = "",
+          *, factory: Callable[[], Any] | None = None) -> Any:
+    """A dataclass field with its validation rule.
+
+    ``check(value)`` or ``check(value, section)`` (for rules relating fields) returns
+    whether the value is valid; ``expected`` says what a valid value is, for the error.
+    """
+    metadata = {"rule": (check, expected)} if check is not None else {}
+    if factory is not None:
+        return field(default_factory=factory, metadata=metadata)
+    return field(default=default, metadata=metadata)
 
 
 def _positive(v: float) -> bool:
@@ -41,31 +148,146 @@ def _non_negative(v: float) -> bool:
     return v >= 0 and math.isfinite(v)
 
 
+def _count(low: int = 1) -> Check:
+    return lambda v: v >= low
+
+
+def _in(low: float, high: float) -> Check:
+    return lambda v: low <= v <= high
+
+
+class Section:
+    """Base of the parameter dataclasses: checks every field's rule after ``__init__``."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # type: ignore[arg-type]
+            rule = f.metadata.get("rule")
+            if rule is None:
+                continue
+            check, expected = rule
+            value = getattr(self, f.name)
+            if value is None and _optional(f.type):
+                continue
+            args = (value, self) if check.__code__.co_argcount == 2 else (value,)
+            if not check(*args):
+                raise _Invalid(f.name, expected, value)
+
+
+def _optional(hint: Any) -> bool:
+    return isinstance(hint, str) and hint.endswith("| None")
+
+
+def _coerce(value: Any, hint: Any, where: str) -> Any:
+    """``value`` (from YAML) as the type ``hint``, or :class:`_Invalid` at ``where``."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (types.UnionType, typing.Union):
+        if value is None and type(None) in args:
+            return None
+        (inner,) = (a for a in args if a is not type(None))
+        return _coerce(value, inner, where)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise _Invalid(where, "true or false", value)
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _Invalid(where, "an integer", value)
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _Invalid(where, "a number", value)
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise _Invalid(where, "a string", value)
+        return value
+    if isinstance(hint, type) and issubclass(hint, StrEnum):
+        choices = [m.value for m in hint]
+        if value not in choices:
+            raise _Invalid(where, "one of " + ", ".join(repr(c) for c in choices), value)
+        return hint(value)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise _Invalid(where, "a list", value)
+        inner = args[0]
+        if len(args) == 2 and args[1] is not Ellipsis and len(value) != 2:
+            raise _Invalid(where, "a list of 2 values", value)
+        return tuple(_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, Mapping):
+            raise _Invalid(where, "a mapping", value)
+        inner = args[1]
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise _Invalid(where, "string keys", k)
+            out[k] = _coerce(v, inner, f"{where}.{k}")
+        return out
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, where)
+    return value
+
+
+def _build(cls: Any, data: Any, where: str) -> Any:
+    """An instance of the parameter dataclass ``cls`` from a mapping."""
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise _Invalid(where or "top level", "a mapping of keys", data)
+    hints = typing.get_type_hints(cls)
+    known = {f.name: f for f in fields(cls)}
+    for key in data:
+        if key not in known:
+            what = "one of the sections" if not where else "one of"
+            raise _Invalid(f"{where}.{key}" if where else str(key), f"{what} {sorted(known)}",
+                           key)
+    values = {k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()}
+    for name, f in known.items():
+        if name not in values and f.default is dataclasses.MISSING and (
+                f.default_factory is dataclasses.MISSING):
+            raise _Invalid(f"{where}.{name}" if where else name, "a value (no default)", None)
+    try:
+        return cls(**values)
+    except _Invalid as err:
+        raise err.under(where) from None
+
+
+def _plain(value: Any) -> Any:
+    """Plain YAML data (dicts, lists, str, numbers) of a parameter value."""
+    if dataclasses.is_dataclass(value):
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, StrEnum):
+        return value.value
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+# ---- sections ------------------------------------------------------------------------
+
+NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+"""Table keys become file and stage names."""
+
+
 @dataclass(frozen=True)
-class BaseParams:
+class BaseParams(Section):
     """Project-wide settings: ``seed`` is the one root of every random generator."""
 
-    seed: int = 20231109
-
-    def __post_init__(self) -> None:
-        _check(self, "seed", lambda v: v >= 0, "an integer >= 0")
+    seed: int = param(20231109, lambda v: v >= 0, "an integer >= 0")
 
 
 @dataclass(frozen=True)
-class PartsParams:
-    """Peg and hole geometry, m. ``clearance_m`` is diametral (hole minus peg diameter)."""
+class PartsParams(Section):
+    """Peg and hole of the demonstrations, m. ``clearance_m`` is diametral (hole minus peg)."""
 
-    peg_diameter_m: float = 0.020
-    clearance_m: float = 0.0004
-    depth_m: float = 0.012
-    peg_length_m: float = 0.060
-
-    def __post_init__(self) -> None:
-        _check(self, "peg_diameter_m", lambda v: 0.001 <= v <= 0.2, "a diameter in [0.001, 0.2] m")
-        _check(self, "clearance_m", lambda v: 0 < v < self.peg_diameter_m,
-               "a diametral clearance in (0, peg_diameter_m) m")
-        _check(self, "depth_m", lambda v: 0.001 <= v <= 0.2, "a mating depth in [0.001, 0.2] m")
-        _check(self, "peg_length_m", lambda v: v > self.depth_m, "a length > depth_m")
+    peg_diameter_m: float = param(0.020, _in(0.001, 0.2), "a diameter in [0.001, 0.2] m")
+    clearance_m: float = param(0.0004, lambda v, s: 0 < v < s.peg_diameter_m,
+                               "a diametral clearance in (0, peg_diameter_m) m")
+    depth_m: float = param(0.012, _in(0.001, 0.2), "a mating depth in [0.001, 0.2] m")
+    peg_length_m: float = param(0.060, lambda v, s: v > s.depth_m, "a length > depth_m")
 
     @property
     def peg_radius_m(self) -> float:
@@ -77,7 +299,21 @@ class PartsParams:
 
 
 @dataclass(frozen=True)
-class TaskSpaceParams:
+class SuccessParams(Section):
+    """When a peg counts as inserted (the environment, the kinematic check, augment).
+
+    Full depth within ``depth_tolerance_m``; the tip inside the bore (lateral error at
+    most the radial clearance plus ``lateral_margin_m``); no contact penetration above
+    ``max_penetration_m`` during the episode.
+    """
+
+    depth_tolerance_m: float = param(0.0005, _positive, "a positive tolerance")
+    lateral_margin_m: float = param(5e-5, _non_negative, "a length >= 0 m")
+    max_penetration_m: float = param(1e-4, _positive, "a positive penetration")
+
+
+@dataclass(frozen=True)
+class TaskSpaceParams(Section):
     """Initial states (SPEC §5): tip offset, tip height above the mouth, tilt, any spin.
 
     The offset magnitude, the height and the tilt magnitude are uniform in their
@@ -85,89 +321,62 @@ class TaskSpaceParams:
     circle.
     """
 
-    offset_min_m: float = 0.0
-    offset_max_m: float = 0.015
-    height_min_m: float = 0.005
-    height_max_m: float = 0.030
-    tilt_max_rad: float = 0.13962634015954636  # 8 degrees
+    offset_min_m: float = param(0.0, _non_negative, "a length >= 0 m")
+    offset_max_m: float = param(0.015, lambda v, s: s.offset_min_m <= v < 0.5,
+                                "a length in [offset_min_m, 0.5) m")
+    height_min_m: float = param(0.005, _positive, "a height > 0 m")
+    height_max_m: float = param(0.030, lambda v, s: s.height_min_m <= v < 1.0,
+                                "a height in [height_min_m, 1) m")
+    tilt_max_rad: float = param(0.13962634015954636, _in(0, math.radians(30)),
+                                "an angle in [0, 0.5236] rad (30 degrees)")  # 8 degrees
 
-    def __post_init__(self) -> None:
-        _check(self, "offset_min_m", _non_negative, "a length >= 0 m")
-        _check(self, "offset_max_m", lambda v: v >= self.offset_min_m and v < 0.5,
-               "a length in [offset_min_m, 0.5) m")
-        _check(self, "height_min_m", _positive, "a height > 0 m")
-        _check(self, "height_max_m", lambda v: self.height_min_m <= v < 1.0,
-               "a height in [height_min_m, 1) m")
-        _check(self, "tilt_max_rad", lambda v: 0 <= v <= math.radians(30),
-               "an angle in [0, 0.5236] rad (30 degrees)")
+
+def _band(v: tuple[float, float], s: DemosParams) -> bool:
+    return len(v) == 2 and 0 < v[0] < v[1] < 0.5 * s.rate_hz
 
 
 @dataclass(frozen=True)
-class DemosParams:
+class DemosParams(Section):
     """The synthetic human demonstrator and the simulated motion capture.
 
-    ``source`` is ``"synthetic"`` or the path of a folder of recorded CSVs in the raw
-    schema (README) with its ``rigid_bodies.json``.
+    ``source`` is ``"synthetic"`` or a folder of recordings (docs/capture.md): the
+    project's own CSVs, C3D, OptiTrack Motive or Vicon Nexus exports (``format``),
+    with ``rigid_bodies.json`` and, except for the project's own CSVs, a label map.
     """
 
-    source: str = "synthetic"
-    n_demos: int = 10
-    rate_hz: float = 120.0
-    duration_min_s: float = 4.0
-    duration_max_s: float = 8.0
-    hover_min_m: float = 0.002
-    hover_max_m: float = 0.005
-    hesitations_max: int = 2
-    hesitation_min_s: float = 0.2
-    hesitation_max_s: float = 0.8
-    speed_variation: float = 0.5
-    tremor_pos_m: float = 0.0001
-    tremor_rot_rad: float = 0.0017453292519943296  # 0.1 degree
-    tremor_band_hz: tuple[float, float] = (1.0, 12.0)
-    marker_noise_m: float = 0.0003
-    occlusions_per_s: float = 0.3
-    occlusion_max_frames: int = 6
-    outlier_prob: float = 0.002
-    outlier_min_m: float = 0.005
-    outlier_max_m: float = 0.02
-    peg_marker_side_m: float = 0.06
-    peg_marker_offset_m: float = 0.07
-    hole_marker_side_m: float = 0.08
-    hole_marker_height_m: float = 0.005
-
-    def __post_init__(self) -> None:
-        _check(self, "source", lambda v: isinstance(v, str) and v != "",
-               "'synthetic' or a folder of recorded CSVs")
-        _check(self, "n_demos", lambda v: isinstance(v, int) and 2 <= v <= 10000,
-               "an integer in [2, 10000] (a ProMP needs at least 2 demonstrations)")
-        _check(self, "rate_hz", lambda v: 10 <= v <= 2000, "a capture rate in [10, 2000] Hz")
-        _check(self, "duration_min_s", lambda v: v >= 1.0, "a duration >= 1 s")
-        _check(self, "duration_max_s", lambda v: v >= self.duration_min_s,
-               "a duration >= duration_min_s")
-        _check(self, "hover_min_m", _positive, "a height > 0 m")
-        _check(self, "hover_max_m", lambda v: v >= self.hover_min_m, "a height >= hover_min_m")
-        _check(self, "hesitations_max", lambda v: isinstance(v, int) and v >= 0,
-               "an integer >= 0")
-        _check(self, "hesitation_min_s", _non_negative, "a duration >= 0 s")
-        _check(self, "hesitation_max_s", lambda v: v >= self.hesitation_min_s,
-               "a duration >= hesitation_min_s")
-        _check(self, "speed_variation", lambda v: 0 <= v <= 2, "a log-speed std in [0, 2]")
-        _check(self, "tremor_pos_m", lambda v: 0 <= v <= 0.005, "an amplitude in [0, 0.005] m")
-        _check(self, "tremor_rot_rad", lambda v: 0 <= v <= 0.05, "an amplitude in [0, 0.05] rad")
-        _check(self, "tremor_band_hz",
-               lambda v: len(v) == 2 and 0 < v[0] < v[1] < 0.5 * self.rate_hz,
-               "a band [low, high] with 0 < low < high < rate_hz / 2")
-        _check(self, "marker_noise_m", lambda v: 0 <= v <= 0.005, "a noise std in [0, 0.005] m")
-        _check(self, "occlusions_per_s", _non_negative, "a rate >= 0 per marker and second")
-        _check(self, "occlusion_max_frames", lambda v: isinstance(v, int) and v >= 1,
-               "an integer >= 1")
-        _check(self, "outlier_prob", lambda v: 0 <= v <= 0.2, "a probability in [0, 0.2]")
-        _check(self, "outlier_min_m", _non_negative, "a length >= 0 m")
-        _check(self, "outlier_max_m", lambda v: v >= self.outlier_min_m,
-               "a length >= outlier_min_m")
-        for key in ("peg_marker_side_m", "peg_marker_offset_m", "hole_marker_side_m"):
-            _check(self, key, lambda v: 0.005 <= v <= 1.0, "a length in [0.005, 1] m")
-        _check(self, "hole_marker_height_m", _non_negative, "a length >= 0 m")
+    source: str = param("synthetic", lambda v: v != "",
+                        "'synthetic' or a folder of recorded CSVs")
+    format: CaptureFormat = CaptureFormat.AUTO
+    label_map: str | None = param(None, lambda v: v != "", "a label-map YAML file or null")
+    n_demos: int = param(10, _in(2, 10000),
+                         "an integer in [2, 10000] (a ProMP needs at least 2 demonstrations)")
+    rate_hz: float = param(120.0, _in(10, 2000), "a capture rate in [10, 2000] Hz")
+    duration_min_s: float = param(4.0, lambda v: v >= 1.0, "a duration >= 1 s")
+    duration_max_s: float = param(8.0, lambda v, s: v >= s.duration_min_s,
+                                  "a duration >= duration_min_s")
+    hover_min_m: float = param(0.002, _positive, "a height > 0 m")
+    hover_max_m: float = param(0.005, lambda v, s: v >= s.hover_min_m, "a height >= hover_min_m")
+    hesitations_max: int = param(2, _count(0), "an integer >= 0")
+    hesitation_min_s: float = param(0.2, _non_negative, "a duration >= 0 s")
+    hesitation_max_s: float = param(0.8, lambda v, s: v >= s.hesitation_min_s,
+                                    "a duration >= hesitation_min_s")
+    speed_variation: float = param(0.5, _in(0, 2), "a log-speed std in [0, 2]")
+    tremor_pos_m: float = param(0.0001, _in(0, 0.005), "an amplitude in [0, 0.005] m")
+    tremor_rot_rad: float = param(0.0017453292519943296, _in(0, 0.05),
+                                  "an amplitude in [0, 0.05] rad")  # 0.1 degree
+    tremor_band_hz: tuple[float, float] = param(
+        (1.0, 12.0), _band, "a band [low, high] with 0 < low < high < rate_hz / 2")
+    marker_noise_m: float = param(0.0003, _in(0, 0.005), "a noise std in [0, 0.005] m")
+    occlusions_per_s: float = param(0.3, _non_negative, "a rate >= 0 per marker and second")
+    occlusion_max_frames: int = param(6, _count(1), "an integer >= 1")
+    outlier_prob: float = param(0.002, _in(0, 0.2), "a probability in [0, 0.2]")
+    outlier_min_m: float = param(0.005, _non_negative, "a length >= 0 m")
+    outlier_max_m: float = param(0.02, lambda v, s: v >= s.outlier_min_m,
+                                 "a length >= outlier_min_m")
+    peg_marker_side_m: float = param(0.06, _in(0.005, 1.0), "a length in [0.005, 1] m")
+    peg_marker_offset_m: float = param(0.07, _in(0.005, 1.0), "a length in [0.005, 1] m")
+    hole_marker_side_m: float = param(0.08, _in(0.005, 1.0), "a length in [0.005, 1] m")
+    hole_marker_height_m: float = param(0.005, _non_negative, "a length >= 0 m")
 
     @property
     def synthetic(self) -> bool:
@@ -175,276 +384,409 @@ class DemosParams:
 
 
 @dataclass(frozen=True)
-class TransformsParams:
+class TransformsParams(Section):
     """Rigid-body fit, gap handling and SE(3) smoothing (SPEC §4)."""
 
-    outlier_threshold_m: float = 0.002
-    jump_threshold_m: float = 0.003
-    jump_half_window: int = 3
-    max_gap_frames: int = 12
-    long_gap: str = "drop"
-    min_segment_frames: int = 120
-    smoothing_window_s: float = 0.25
-    min_rank_ratio: float = 0.05
-
-    def __post_init__(self) -> None:
-        _check(self, "outlier_threshold_m", lambda v: 0 < v <= 0.1, "a distance in (0, 0.1] m")
-        _check(self, "jump_threshold_m", lambda v: 0 < v <= 0.1, "a distance in (0, 0.1] m")
-        _check(self, "jump_half_window", lambda v: isinstance(v, int) and v >= 1,
-               "an integer >= 1 (frames)")
-        _check(self, "max_gap_frames", lambda v: isinstance(v, int) and v >= 0, "an integer >= 0")
-        _check(self, "long_gap", lambda v: v in ("drop", "split"), "'drop' or 'split'")
-        _check(self, "min_segment_frames", lambda v: isinstance(v, int) and v >= 2,
-               "an integer >= 2")
-        _check(self, "smoothing_window_s", lambda v: 0 <= v <= 5, "a window in [0, 5] s")
-        _check(self, "min_rank_ratio", lambda v: 0 < v < 1, "a ratio in (0, 1)")
+    jump_threshold_m: float = param(0.003, _in(1e-9, 0.1), "a distance in (0, 0.1] m")
+    jump_half_window: int = param(3, _count(1), "an integer >= 1 (frames)")
+    outlier_threshold_m: float = param(0.002, _in(1e-9, 0.1), "a distance in (0, 0.1] m")
+    max_gap_frames: int = param(12, _count(0), "an integer >= 0")
+    long_gap: LongGap = LongGap.DROP
+    min_segment_frames: int = param(120, _count(2), "an integer >= 2")
+    smoothing_window_s: float = param(0.25, _in(0, 5), "a window in [0, 5] s")
+    min_rank_ratio: float = param(0.05, lambda v: 0 < v < 1, "a ratio in (0, 1)")
 
 
 @dataclass(frozen=True)
-class MethodParams:
-    """The readings of SPEC §4a: each deviation from the literal paper is a switch.
+class FeaturesParams(Section):
+    """Feature extraction: the rotation encoding of the Cartesian features (docs/method.md)."""
 
-    The defaults are the project's reading; :meth:`literal` returns the paper read
-    literally (α everywhere, conditioned end point as the last target, no gain
-    clipping, no covariance floor, no stall rule, no history constraint).
+    cartesian_rotation: RotationEncoding = RotationEncoding.RELATIVE
+
+
+@dataclass(frozen=True)
+class MethodParams(Section):
+    """The method's switches (SPEC §4a); ``readings`` names sets of overrides of them.
+
+    The defaults are the project's reading; the paper read literally (α everywhere,
+    conditioned end point as the last target, no gain clipping, no covariance floor,
+    no stall rule, no history constraint) is the ``literal`` reading of params.yaml.
     """
 
     use_alpha: bool = False
-    final_target: str = "nominal"
+    final_target: FinalTarget = FinalTarget.NOMINAL
     clip_gain: bool = True
     clip_magnitudes: bool = True
-    stage_cov_floor: float = 0.1
-    target: str = "midpoint"
-    stall_eps: float = 0.05
-    max_back: int = 1
-
-    def __post_init__(self) -> None:
-        _check(self, "final_target", lambda v: v in ("nominal", "conditioned"),
-               "'nominal' or 'conditioned'")
-        _check(self, "stage_cov_floor", lambda v: 0 <= v <= 10,
-               "a standard deviation in [0, 10] (standardised units)")
-        _check(self, "target", lambda v: v in ("midpoint", "start"), "'midpoint' or 'start'")
-        _check(self, "stall_eps", lambda v: 0 <= v < 1, "a fraction of a step in [0, 1)")
-        _check(self, "max_back", lambda v: isinstance(v, int) and v >= -1,
-               "an integer >= 0, or -1 for no history constraint")
-
-    def literal(self) -> MethodParams:
-        """The paper read literally (SPEC §4a)."""
-        return dataclasses.replace(self, use_alpha=True, final_target="conditioned",
-                                   clip_gain=False, clip_magnitudes=False,
-                                   stage_cov_floor=0.0, stall_eps=0.0, max_back=-1)
+    stage_cov_floor: float = param(0.1, _in(0, 10),
+                                   "a standard deviation in [0, 10] (standardised units)")
+    target: StageTarget = StageTarget.MIDPOINT
+    stall_eps: float = param(0.05, lambda v: 0 <= v < 1, "a fraction of a step in [0, 1)")
+    max_back: int = param(1, _count(-1), "an integer >= 0, or -1 for no history constraint")
 
 
 @dataclass(frozen=True)
-class AlignParams:
+class AlignParams(Section):
     """DTW alignment (Eq. 9): resampled length and local cost."""
 
-    n_points: int = 200
-    metric: str = "euclidean"
-
-    def __post_init__(self) -> None:
-        _check(self, "n_points", lambda v: isinstance(v, int) and 10 <= v <= 10000,
-               "an integer in [10, 10000]")
-        _check(self, "metric", lambda v: v in ("euclidean", "sqeuclidean"),
-               "'euclidean' or 'sqeuclidean'")
+    n_points: int = param(200, _in(10, 10000), "an integer in [10, 10000]")
+    metric: DtwMetric = DtwMetric.EUCLIDEAN
 
 
 @dataclass(frozen=True)
-class ModelsParams:
+class ModelsParams(Section):
     """ProMP (Eqs. 10-11) and time stages (Eq. 14), in standardised feature units."""
 
-    n_basis: int = 20
-    basis_overlap: float = 0.7
-    ridge: float = 1e-6
-    weight_regulariser: float = 1e-8
+    n_basis: int = param(20, _in(2, 200), "an integer in [2, 200]")
+    basis_overlap: float = param(0.7, lambda v: 0 < v < 1, "an overlap in (0, 1)")
+    ridge: float = param(1e-6, _non_negative, "a ridge factor >= 0")
+    weight_regulariser: float = param(1e-8, _non_negative, "a variance >= 0")
     joint: bool = False
-    l_thre: float = 0.6
-    t_thre: float = 0.1
-    obs_var: float = 1e-4
-
-    def __post_init__(self) -> None:
-        _check(self, "n_basis", lambda v: isinstance(v, int) and 2 <= v <= 200,
-               "an integer in [2, 200]")
-        _check(self, "basis_overlap", lambda v: 0 < v < 1, "an overlap in (0, 1)")
-        _check(self, "ridge", _non_negative, "a ridge factor >= 0")
-        _check(self, "weight_regulariser", _non_negative, "a variance >= 0")
-        _check(self, "l_thre", _positive, "a positive distance (standardised units)")
-        _check(self, "t_thre", lambda v: 0 < v <= 1, "a phase span in (0, 1]")
-        _check(self, "obs_var", _positive, "a positive variance (standardised units)")
+    l_thre: float = param(0.6, _positive, "a positive distance (standardised units)")
+    t_thre: float = param(0.1, lambda v: 0 < v <= 1, "a phase span in (0, 1]")
+    obs_var: float = param(1e-4, _positive, "a positive variance (standardised units)")
 
 
 @dataclass(frozen=True)
-class ControlParams:
+class ControlParams(Section):
     """Clipping of every controller's increment (SPEC §2), per control step."""
 
-    max_step_m: float = 0.001
-    max_step_rad: float = 0.008726646259971648  # 0.5 degree
-
-    def __post_init__(self) -> None:
-        _check(self, "max_step_m", lambda v: 0 < v <= 0.05, "a step in (0, 0.05] m")
-        _check(self, "max_step_rad", lambda v: 0 < v <= 0.5, "a step in (0, 0.5] rad")
+    max_step_m: float = param(0.001, lambda v: 0 < v <= 0.05, "a step in (0, 0.05] m")
+    max_step_rad: float = param(0.008726646259971648, lambda v: 0 < v <= 0.5,
+                                "a step in (0, 0.5] rad")  # 0.5 degree
 
 
 @dataclass(frozen=True)
-class CheckParams:
-    """Closed-loop kinematic check of the knowledge action (perfect tracking, no contact)."""
+class CheckParams(Section):
+    """Closed-loop kinematic check of the knowledge action (perfect tracking, no contact).
 
-    n_states: int = 300
-    max_steps: int = 150
-    insert_x_m: float = 0.0002
-    insert_beta_rad: float = 0.005235987755982988  # 0.3 degree
-    depth_tolerance_m: float = 0.0005
-    entry_x_m: float = 0.0002
-    entry_beta_rad: float = 0.017453292519943295  # 1 degree
+    Clean insertion: full depth (``success.depth_tolerance_m``) with lateral offset
+    below ``insert_x_m`` and tilt below ``insert_beta_rad``, never entered misaligned.
+    """
 
-    def __post_init__(self) -> None:
-        _check(self, "n_states", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        _check(self, "max_steps", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        for key in ("insert_x_m", "insert_beta_rad", "depth_tolerance_m", "entry_x_m",
-                    "entry_beta_rad"):
-            _check(self, key, _positive, "a positive tolerance")
+    n_states: int = param(300, _count(1), "an integer >= 1")
+    max_steps: int = param(150, _count(1), "an integer >= 1")
+    insert_x_m: float = param(0.0002, _positive, "a positive tolerance")
+    insert_beta_rad: float = param(0.005235987755982988, _positive,
+                                   "a positive tolerance")  # 0.3 degree
+    entry_x_m: float = param(0.0002, _positive, "a positive tolerance")
+    entry_beta_rad: float = param(0.017453292519943295, _positive,
+                                  "a positive tolerance")  # 1 degree
 
 
 @dataclass(frozen=True)
-class SimParams:
+class SimParams(Section):
     """PyBullet settings of the environment, chosen to pass the physics validation suite.
 
     Time step and solver iterations bound the wall penetration of a peg pushed by a
     position-controlled arm; ``friction`` decides whether a zero-clearance peg can
-    enter and whether a tilted peg wedges or sticks at the mouth (README, Simulation).
+    enter and whether a tilted peg wedges or sticks at the mouth (docs/simulation.md).
     """
 
-    time_step_s: float = 0.001
-    substeps: int = 17
-    solver_iterations: int = 150
-    contact_erp: float = 0.8
-    contact_breaking_threshold_m: float = 0.002
-    collision_margin_m: float = 0.0001
-    friction: float = 0.9
-    position_gain: float = 0.3
-    torque_scale: float = 1.0
-    ik_iterations: int = 100
-    ik_residual: float = 1e-6
-    grasp_offset_m: float = 0.04
-    max_steps: int = 200
-    success_tolerance_m: float = 0.0005
-    ik_error_m: float = 0.003
-    workspace_lateral_m: float = 0.06
-    workspace_height_m: float = 0.1
-    fault_penetration_m: float = 0.002
-    jam_steps: int = 25
-
-    def __post_init__(self) -> None:
-        _check(self, "time_step_s", lambda v: 1e-5 <= v <= 0.01, "a time step in [1e-5, 0.01] s")
-        for key in ("substeps", "solver_iterations", "ik_iterations", "max_steps", "jam_steps"):
-            _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        _check(self, "contact_erp", lambda v: 0 < v <= 1, "an ERP in (0, 1]")
-        _check(self, "friction", _non_negative, "a friction coefficient >= 0")
-        _check(self, "position_gain", lambda v: 0 < v <= 1, "a gain in (0, 1]")
-        for key in ("contact_breaking_threshold_m", "collision_margin_m", "torque_scale",
-                    "ik_residual", "grasp_offset_m", "success_tolerance_m", "ik_error_m",
-                    "workspace_lateral_m", "workspace_height_m", "fault_penetration_m"):
-            _check(self, key, _positive, "a positive value")
+    controller: ControlMode = ControlMode.IMPEDANCE
+    time_step_s: float = param(0.001, _in(1e-5, 0.01), "a time step in [1e-5, 0.01] s")
+    substeps: int = param(17, _count(1), "an integer >= 1")
+    solver_iterations: int = param(150, _count(1), "an integer >= 1")
+    contact_erp: float = param(0.8, lambda v: 0 < v <= 1, "an ERP in (0, 1]")
+    contact_breaking_threshold_m: float = param(0.002, _positive, "a positive value")
+    collision_margin_m: float = param(0.0001, _positive, "a positive value")
+    friction: float = param(0.9, _non_negative, "a friction coefficient >= 0")
+    position_gain: float = param(0.3, lambda v: 0 < v <= 1, "a gain in (0, 1]")
+    torque_scale: float = param(1.0, _positive, "a positive value")
+    ik_iterations: int = param(100, _count(1), "an integer >= 1")
+    ik_residual: float = param(1e-6, _positive, "a positive value")
+    grasp_offset_m: float = param(0.04, _positive, "a positive value")
+    max_steps: int = param(200, _count(1), "an integer >= 1")
+    ik_error_m: float = param(0.003, _positive, "a positive value")
+    workspace_lateral_m: float = param(0.06, _positive, "a positive value")
+    workspace_height_m: float = param(0.1, _positive, "a positive value")
+    fault_penetration_m: float = param(0.002, _positive, "a positive value")
+    jam_steps: int = param(25, _count(1), "an integer >= 1")
 
 
 @dataclass(frozen=True)
-class AugmentParams:
+class CellParams(Section):
+    """Errors of a real cell, per episode (hole pose, grasp) or per step (state noise).
+
+    Magnitudes; directions are drawn from each episode's seeded generator. Zero: the
+    ideal cell.
+    """
+
+    hole_lateral_error_m: float = param(0.0, _in(0, 0.01), "a length in [0, 0.01] m")
+    hole_tilt_error_rad: float = param(0.0, _in(0, 0.2), "an angle in [0, 0.2] rad")
+    state_noise_pos_m: float = param(0.0, _in(0, 0.01), "a standard deviation in [0, 0.01] m")
+    state_noise_rot_rad: float = param(0.0, _in(0, 0.2),
+                                       "a standard deviation in [0, 0.2] rad")
+    grasp_lateral_error_m: float = param(0.0, _in(0, 0.01), "a length in [0, 0.01] m")
+    grasp_tilt_error_rad: float = param(0.0, _in(0, 0.2), "an angle in [0, 0.2] rad")
+
+
+@dataclass(frozen=True)
+class AugmentParams(Section):
     """Knowledge datasets: closed-loop roll-outs of the knowledge action (SPEC §4)."""
 
-    n_starts: int = 400
-    max_steps: int = 150
-    noisy_copies: int = 1
-    noise_pos_m: float = 0.0005
-    noise_rot_rad: float = 0.005
-
-    def __post_init__(self) -> None:
-        _check(self, "n_starts", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        _check(self, "max_steps", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        _check(self, "noisy_copies", lambda v: isinstance(v, int) and v >= 0, "an integer >= 0")
-        _check(self, "noise_pos_m", _non_negative, "a standard deviation >= 0 m")
-        _check(self, "noise_rot_rad", _non_negative, "a standard deviation >= 0 rad")
+    n_starts: int = param(400, _count(1), "an integer >= 1")
+    max_steps: int = param(150, _count(1), "an integer >= 1")
+    noisy_copies: int = param(1, _count(0), "an integer >= 0")
+    noise_pos_m: float = param(0.0005, _non_negative, "a standard deviation >= 0 m")
+    noise_rot_rad: float = param(0.005, _non_negative, "a standard deviation >= 0 rad")
 
 
 @dataclass(frozen=True)
-class TrainParams:
-    """The BC MLP and its training (SPEC §4: 6 layers of 100 units)."""
+class TrainParams(Section):
+    """The BC MLP and its training (SPEC §4: 6 layers of 100 units).
 
-    hidden_layers: int = 6
-    hidden_units: int = 100
-    learning_rate: float = 1e-3
-    batch_size: int = 512
-    max_epochs: int = 100
-    patience: int = 15
-    val_fraction: float = 0.1
-    threads: int = 2
+    Every dataset trains for the same ``gradient_steps``; the validation loss is
+    measured every ``eval_every`` steps and the best checkpoint is kept. ``seeds``
+    policies per dataset, seeded ``0 .. seeds-1`` under ``base.seed``.
+    """
 
-    def __post_init__(self) -> None:
-        for key in ("hidden_layers", "hidden_units", "batch_size", "max_epochs", "patience",
-                    "threads"):
-            _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        _check(self, "learning_rate", lambda v: 0 < v < 1, "a learning rate in (0, 1)")
-        _check(self, "val_fraction", lambda v: 0 < v < 0.5, "a fraction in (0, 0.5)")
-
-
-@dataclass(frozen=True)
-class EvalParams:
-    """Evaluation in PyBullet: episodes per experiment and worker processes (0: all cores)."""
-
-    n_episodes: int = 500
-    workers: int = 0
-
-    def __post_init__(self) -> None:
-        _check(self, "n_episodes", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
-        _check(self, "workers", lambda v: isinstance(v, int) and v >= 0,
-               "an integer >= 0 (0: all cores)")
+    hidden_layers: int = param(6, _count(1), "an integer >= 1")
+    hidden_units: int = param(100, _count(1), "an integer >= 1")
+    learning_rate: float = param(1e-3, lambda v: 0 < v < 1, "a learning rate in (0, 1)")
+    batch_size: int = param(512, _count(1), "an integer >= 1")
+    gradient_steps: int = param(6000, _count(1), "an integer >= 1")
+    eval_every: int = param(200, lambda v, s: 1 <= v <= s.gradient_steps,
+                            "an integer in [1, gradient_steps]")
+    val_fraction: float = param(0.1, lambda v: 0 < v < 0.5, "a fraction in (0, 0.5)")
+    seeds: int = param(3, _count(1), "an integer >= 1")
+    workers: int = param(0, _count(0), "an integer >= 0 (0: all cores)")
 
 
 @dataclass(frozen=True)
-class Params:
+class EvalParams(Section):
+    """Evaluation in PyBullet: episodes per experiment and the roll-out engine."""
+
+    n_episodes: int = param(500, _count(1), "an integer >= 1")
+    workers: int = param(0, _count(0), "an integer >= 0 (0: all cores)")
+    executor: Executor = Executor.PROCESS
+    scheduler: str | None = param(None, lambda v: v != "",
+                                  "a Dask scheduler address (tcp://host:port) or null")
+
+
+@dataclass(frozen=True)
+class RobustnessParams(Section):
+    """The robustness study: each factor varied alone from the nominal cell.
+
+    ``controllers`` are keys of ``experiments`` (a policy experiment contributes every
+    seed). Levels are SI: hole errors m and rad, state noise m (position), clearance
+    (diametral) m, friction coefficients, peg diameters m.
+    """
+
+    controllers: tuple[str, ...] = param(("exp_1", "exp_3", "exp_4", "scripted"),
+                                         lambda v: len(v) >= 1, "at least one experiment")
+    n_episodes: int = param(100, _count(1), "an integer >= 1")
+    hole_lateral_error: tuple[float, ...] = param(
+        (0.0, 0.0001, 0.0002, 0.0003, 0.0005, 0.001), lambda v: all(0 <= x <= 0.01 for x in v),
+        "lengths in [0, 0.01] m")
+    hole_tilt_error: tuple[float, ...] = param(
+        (0.0, 0.008726646259971648, 0.017453292519943295, 0.03490658503988659),
+        lambda v: all(0 <= x <= 0.2 for x in v), "angles in [0, 0.2] rad")
+    state_noise: tuple[float, ...] = param(
+        (0.0, 5e-5, 0.0001, 0.0002, 0.0003), lambda v: all(0 <= x <= 0.01 for x in v),
+        "standard deviations in [0, 0.01] m")
+    clearance: tuple[float, ...] = param(
+        (0.0001, 0.0002, 0.0004, 0.0008), lambda v: all(0 < x < 0.005 for x in v),
+        "diametral clearances in (0, 0.005) m")
+    friction: tuple[float, ...] = param((0.3, 0.6, 0.9), lambda v: all(0 <= x <= 2 for x in v),
+                                        "coefficients in [0, 2]")
+    peg_diameter: tuple[float, ...] = param(
+        (0.010, 0.015, 0.020), lambda v: all(0.001 <= x <= 0.2 for x in v),
+        "diameters in [0.001, 0.2] m")
+
+
+# ---- tables --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DatasetParams(Section):
+    """One BC dataset of ``augment``: its labels, and the skill model they come from.
+
+    ``representation`` and ``reading`` name the skill model: the knowledge action's
+    model for ``knowledge`` labels, the model whose time stages give the target phases
+    for the demonstration labels.
+    """
+
+    labels: Labels
+    representation: Representation
+    reading: str
+
+
+@dataclass(frozen=True)
+class ExperimentParams(Section):
+    """One evaluated experiment (a row of the report).
+
+    ``experiment`` is the paper's name (``exp_1`` … ``exp_5``, ``gen_1``, ``gen_2``, or
+    ``scripted``); the table key adds the variant (``exp_4_trajectory``,
+    ``exp_1_literal``). ``dataset`` (policy controllers only) names the policies;
+    ``representation`` and ``reading`` the skill model (null for the scripted one).
+    """
+
+    experiment: str = param(check=lambda v: NAME.match(v) is not None,
+                            expected="a lower-case name")
+    controller: Controller = param()
+    description: str = param(check=lambda v: v.strip() != "", expected="a description")
+    peg_diameter_m: float = param(check=_in(0.001, 0.2), expected="a diameter in [0.001, 0.2] m")
+    control_modes: tuple[ControlMode, ...] = param(
+        check=lambda v: len(v) >= 1 and len(set(v)) == len(v),
+        expected="a non-empty list of distinct control modes")
+    dataset: str | None = None
+    representation: Representation | None = None
+    reading: str | None = None
+
+
+GROUP_CONTROLLERS = {
+    "policy": (Controller.POLICY,),
+    "skill": (Controller.KNOWLEDGE, Controller.TRAJECTORY),
+    "reference": (Controller.SCRIPTED,),
+}
+"""Experiments are grouped by what their controller is built from (one evaluate stage
+template per group in dvc.yaml): trained policies, skill models, nothing."""
+
+
+@dataclass(frozen=True)
+class ExperimentsTable(Section):
+    """The experiments, by group (see :data:`GROUP_CONTROLLERS`)."""
+
+    policy: dict[str, ExperimentParams] = param(factory=dict)
+    skill: dict[str, ExperimentParams] = param(factory=dict)
+    reference: dict[str, ExperimentParams] = param(factory=dict)
+
+    def items(self) -> list[tuple[str, str, ExperimentParams]]:
+        """``(group, key, experiment)`` for every experiment, in table order."""
+        return [(g, k, e) for g in GROUP_CONTROLLERS for k, e in getattr(self, g).items()]
+
+    def get(self, key: str) -> ExperimentParams:
+        for _, k, e in self.items():
+            if k == key:
+                return e
+        raise KeyError(key)
+
+    def group_of(self, key: str) -> str:
+        for g, k, _ in self.items():
+            if k == key:
+                return g
+        raise KeyError(key)
+
+
+@dataclass(frozen=True)
+class Params(Section):
     """All sections of ``params.yaml``."""
 
-    base: BaseParams = field(default_factory=BaseParams)
-    parts: PartsParams = field(default_factory=PartsParams)
-    task_space: TaskSpaceParams = field(default_factory=TaskSpaceParams)
-    demos: DemosParams = field(default_factory=DemosParams)
-    transforms: TransformsParams = field(default_factory=TransformsParams)
-    method: MethodParams = field(default_factory=MethodParams)
-    align: AlignParams = field(default_factory=AlignParams)
-    models: ModelsParams = field(default_factory=ModelsParams)
-    control: ControlParams = field(default_factory=ControlParams)
-    check: CheckParams = field(default_factory=CheckParams)
-    sim: SimParams = field(default_factory=SimParams)
-    augment: AugmentParams = field(default_factory=AugmentParams)
-    train: TrainParams = field(default_factory=TrainParams)
-    eval: EvalParams = field(default_factory=EvalParams)
+    base: BaseParams = param(factory=BaseParams)
+    parts: PartsParams = param(factory=PartsParams)
+    success: SuccessParams = param(factory=SuccessParams)
+    task_space: TaskSpaceParams = param(factory=TaskSpaceParams)
+    demos: DemosParams = param(factory=DemosParams)
+    transforms: TransformsParams = param(factory=TransformsParams)
+    features: FeaturesParams = param(factory=FeaturesParams)
+    method: MethodParams = param(factory=MethodParams)
+    readings: dict[str, dict[str, Any]] = param(factory=dict)
+    align: AlignParams = param(factory=AlignParams)
+    models: ModelsParams = param(factory=ModelsParams)
+    control: ControlParams = param(factory=ControlParams)
+    check: CheckParams = param(factory=CheckParams)
+    sim: SimParams = param(factory=SimParams)
+    cell: CellParams = param(factory=CellParams)
+    augment: AugmentParams = param(factory=AugmentParams)
+    datasets: dict[str, DatasetParams] = param(factory=dict)
+    train: TrainParams = param(factory=TrainParams)
+    experiments: ExperimentsTable = param(factory=ExperimentsTable)
+    eval: EvalParams = param(factory=EvalParams)
+    robustness: RobustnessParams = param(factory=RobustnessParams)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in self.readings:
+            _check_name("readings", name)
+            if name == "policies":
+                raise _Invalid(f"readings.{name}", "a name other than 'policies' (models/policies "
+                               "holds the trained policies)", name)
+            self._method_for(name)
+        for name, d in self.datasets.items():
+            _check_name("datasets", name)
+            if d.reading not in self.readings:
+                raise _Invalid(f"datasets.{name}.reading", f"one of the readings "
+                               f"{sorted(self.readings)}", d.reading)
+        seen: set[str] = set()
+        for group, key, e in self.experiments.items():
+            where = f"experiments.{group}.{key}"
+            _check_name(f"experiments.{group}", key)
+            if key in seen:
+                raise _Invalid(where, "a key used once across the groups", key)
+            seen.add(key)
+            self._check_experiment(group, where, e)
+        for key in self.robustness.controllers if seen else ():  # checked with a table
+            if key not in seen:
+                raise _Invalid("robustness.controllers", f"keys of experiments {sorted(seen)}",
+                               key)
+
+    def _check_experiment(self, group: str, where: str, e: ExperimentParams) -> None:
+        allowed = GROUP_CONTROLLERS[group]
+        if e.controller not in allowed:
+            raise _Invalid(f"{where}.controller", "one of " + ", ".join(
+                repr(c.value) for c in allowed) + f" (group {group})", e.controller.value)
+        if group == "policy":
+            if e.dataset not in self.datasets:
+                raise _Invalid(f"{where}.dataset", f"one of the datasets "
+                               f"{sorted(self.datasets)}", e.dataset)
+            d = self.datasets[e.dataset]
+            for key in ("representation", "reading"):
+                if getattr(e, key) != getattr(d, key):
+                    raise _Invalid(f"{where}.{key}", f"{getattr(d, key)!r} (the {key} of "
+                                   f"dataset {e.dataset})", getattr(e, key))
+            return
+        if e.dataset is not None:
+            raise _Invalid(f"{where}.dataset", "null (only policy experiments have one)",
+                           e.dataset)
+        if group == "skill":
+            if e.representation is None:
+                raise _Invalid(f"{where}.representation", "a representation", None)
+            if e.reading not in self.readings:
+                raise _Invalid(f"{where}.reading", f"one of the readings "
+                               f"{sorted(self.readings)}", e.reading)
+        elif e.representation is not None or e.reading is not None:
+            raise _Invalid(f"{where}.reading", "null representation and reading "
+                           "(the scripted controller uses no model)", e.reading)
+
+    def method_for(self, reading: str) -> MethodParams:
+        """The method switches of a named reading: ``method`` with its overrides.
+
+        Raises
+        ------
+        ParamsError
+            If ``readings`` has no reading of that name.
+        """
+        try:
+            return self._method_for(reading)
+        except _Invalid as err:
+            raise ParamsError("params.yaml", err.key, err.expected, repr(err.found)) from None
+
+    def _method_for(self, reading: str) -> MethodParams:
+        if reading not in self.readings:
+            raise _Invalid("readings", f"a reading named {reading!r} (one of "
+                           f"{sorted(self.readings)})", reading)
+        overrides = self.readings[reading] or {}
+        if not isinstance(overrides, Mapping):
+            raise _Invalid(f"readings.{reading}", "a mapping of method keys", overrides)
+        hints = typing.get_type_hints(MethodParams)
+        values = {}
+        for key, value in overrides.items():
+            if key not in hints:
+                raise _Invalid(f"readings.{reading}.{key}", f"one of the method keys "
+                               f"{sorted(hints)}", key)
+            values[key] = _coerce(value, hints[key], f"readings.{reading}.{key}")
+        try:
+            return dataclasses.replace(self.method, **values)
+        except _Invalid as err:
+            raise err.under(f"readings.{reading}") from None
 
 
-def _coerce(section: str, key: str, value: Any, hint: Any, source: Path) -> Any:
-    """Check the YAML value's type against the dataclass field's annotation."""
-    where = f"{section}.{key}"
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ParamsError(source, where, "true or false", repr(value))
-        return value
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ParamsError(source, where, "an integer", repr(value))
-        return value
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParamsError(source, where, "a number", repr(value))
-        return float(value)
-    if hint is str:
-        if not isinstance(value, str):
-            raise ParamsError(source, where, "a string", repr(value))
-        return value
-    if getattr(hint, "__origin__", None) is tuple:
-        if not isinstance(value, list | tuple) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in value
-        ):
-            raise ParamsError(source, where, "a list of numbers", repr(value))
-        return tuple(float(v) for v in value)
-    return value
+def _check_name(table: str, key: str) -> None:
+    if NAME.match(key) is None:
+        raise _Invalid(f"{table}.{key}", "a key of lower-case letters, digits and '_'", key)
+
+
+# ---- loading -------------------------------------------------------------------------
 
 
 def params_from_dict(data: dict[str, Any], source: str | Path = "params.yaml") -> Params:
@@ -453,32 +795,13 @@ def params_from_dict(data: dict[str, Any], source: str | Path = "params.yaml") -
     Raises
     ------
     ParamsError
-        For an unknown section or key, a value of the wrong type or out of range.
+        For an unknown section or key, a value of the wrong type or out of range, or a
+        table entry that refers to something that does not exist.
     """
-    source = Path(source)
-    if not isinstance(data, dict):
-        raise ParamsError(source, "top level", "a mapping of sections", type(data).__name__)
-    sections = {f.name: f for f in fields(Params)}
-    built = {}
-    for name in data:
-        if name not in sections:
-            raise ParamsError(source, name, f"one of the sections {sorted(sections)}", repr(name))
-    for name, f in sections.items():
-        cls = f.default_factory  # type: ignore[misc]
-        section_data = data.get(name) or {}
-        if not isinstance(section_data, dict):
-            raise ParamsError(source, name, "a mapping of keys", repr(section_data))
-        hints = get_type_hints(cls)
-        known = {g.name for g in fields(cls)}
-        for key in section_data:
-            if key not in known:
-                raise ParamsError(source, f"{name}.{key}", f"one of {sorted(known)}", repr(key))
-        values = {k: _coerce(name, k, v, hints[k], source) for k, v in section_data.items()}
-        try:
-            built[name] = cls(**values)
-        except _Invalid as err:
-            raise ParamsError(source, f"{name}.{err.key}", err.expected, repr(err.found)) from None
-    return Params(**built)
+    try:
+        return _build(Params, data, "")
+    except _Invalid as err:
+        raise ParamsError(source, err.key, err.expected, repr(_plain(err.found))) from None
 
 
 def load_params(path: str | Path) -> Params:
@@ -496,12 +819,12 @@ def load_params(path: str | Path) -> Params:
 
 
 def params_to_dict(params: Params) -> dict[str, Any]:
-    """Nested plain-data form of :class:`Params` (tuples as lists), e.g. for YAML."""
+    """Nested plain-data form of :class:`Params` (tuples as lists, enums as strings)."""
+    return _plain(params)
 
-    def plain(v: Any) -> Any:
-        return list(v) if isinstance(v, tuple) else v
 
-    return {
-        name: {k: plain(v) for k, v in dataclasses.asdict(getattr(params, name)).items()}
-        for name in (f.name for f in fields(Params))
-    }
+def section_defaults() -> dict[str, Any]:
+    """The code defaults of every section that has them (the tables have none)."""
+    tables = {"readings", "datasets", "experiments"}
+    return {f.name: _plain(f.default_factory()) for f in fields(Params)  # type: ignore[misc]
+            if f.name not in tables}

@@ -1,4 +1,4 @@
-"""Peg poses in the hole frame H and the seeded sampler of initial states (SPEC §5).
+"""Peg poses in the hole frame H and the seeded sampler of initial states (docs/method.md).
 
 A peg pose is the peg frame P (origin at the tip-face centre, z towards the tip) in
 H (origin at the mouth centre, z out of the hole). The nominal aligned orientation
@@ -16,8 +16,10 @@ from scipy.spatial.transform import Rotation
 
 from peginhole.config import TaskSpaceParams
 from peginhole.maths import se3
+from peginhole.maths.features import R_ALIGNED
 
-R_ALIGNED = np.diag([1.0, -1.0, -1.0])
+__all__ = ["R_ALIGNED", "PegPoseParams", "peg_pose", "policy_state", "sample_task_space",
+           "tilt_of"]
 
 
 class PegPoseParams(NamedTuple):

@@ -1,12 +1,18 @@
-"""Behavioural-cloning datasets of (state, action) pairs, SPEC §2 conventions.
+"""Behavioural-cloning datasets of (state, action) pairs (docs/method.md).
 
-* Knowledge datasets (EXP_1 geometric, EXP_2 Cartesian): seeded task-space start
-  states rolled out in closed loop with the knowledge action (perfect tracking, no
-  contact), so the states cover the whole approach and insertion, not only the start
-  region; each visited state may also get noisy copies, labelled with the knowledge
-  action at the copy (DART-style), so the policy learns to recover from small errors.
-* The naive dataset (EXP_3): the demonstrations' own states and next-state
-  increments at the control rate.
+* ``knowledge`` (EXP_1 geometric, EXP_2 Cartesian): seeded task-space start states
+  rolled out in closed loop with the knowledge action (perfect tracking, no contact),
+  so the states cover the whole approach and insertion, not only the start region;
+  each visited state may also get noisy copies, labelled with the knowledge action at
+  the copy (DART-style), so the policy learns to recover from small errors.
+* ``demo_target`` (EXP_3, naive BC): the demonstrations' own states, labelled with the
+  knowledge action's target rule taken from the demonstration itself: a state in
+  time stage k is labelled with the clipped increment towards the same
+  demonstration's state at the target phase of stage k+1 (the last stage: the
+  nominal goal). No model of the demonstrations is used beyond their alignment and
+  the stage boundaries.
+* ``demo_per_frame`` (the 0.1 naive labels): each demonstration state and its
+  increment to the state one control period later.
 
 States are the policy state of Eq. 12 (tip position m, quaternion x, y, z, w with
 ``w >= 0``); actions the increment of Eq. 13 (Δp m, Δr rad), clipped like every
@@ -21,14 +27,18 @@ from scipy.spatial.transform import Rotation
 
 from peginhole import schemas
 from peginhole.config import ControlParams, MethodParams
-from peginhole.control.actions import apply_action, clip_action, pose_increment
+from peginhole.control.actions import clip_action, pose_increment
+from peginhole.errors import InputError
 from peginhole.maths import se3
 from peginhole.skill.knowledge import knowledge_action
 from peginhole.skill.model import SkillModel
+from peginhole.skill.representations import nearest_aligned
+from peginhole.skill.rollout import knowledge_rollout
 from peginhole.task_space import policy_state
 
-STATE_COLUMNS = ("s_px", "s_py", "s_pz", "s_qx", "s_qy", "s_qz", "s_qw")
-ACTION_COLUMNS = ("a_dpx", "a_dpy", "a_dpz", "a_drx", "a_dry", "a_drz")
+STATE_COLUMNS = schemas.BC_STATE
+ACTION_COLUMNS = schemas.BC_ACTION
+DATASET_COLUMNS = schemas.BC_DATASET
 
 
 def knowledge_dataset(
@@ -48,33 +58,21 @@ def knowledge_dataset(
 
     Returns
     -------
-    DataFrame with ``start_id, step, copy`` (0 for the visited state), the state and
-    the action columns.
+    DataFrame with :data:`DATASET_COLUMNS` (``copy`` 0 for the visited state).
     """
-    R, p = R0.copy(), p0.copy()
-    n = len(p)
-    prev = np.full(n, -1)
-    active = np.ones(n, bool)
     parts = []
-    for step in range(max_steps):
-        idx = np.flatnonzero(active)
-        if len(idx) == 0:
-            break
-        ka = knowledge_action(model, R[idx], p[idx], method, control, prev[idx])
-        parts.append(_rows(idx, step, 0, R[idx], p[idx], ka.action))
+    for s in knowledge_rollout(model, R0, p0, method, control, max_steps, stop_depth):
+        parts.append(_rows(s.idx, s.step, 0, s.R, s.p, s.ka.action))
         for c in range(1, noisy_copies + 1):
-            Rn = Rotation.from_rotvec(rng.normal(scale=noise_rot_rad, size=(len(idx), 3))
-                                      ).as_matrix() @ R[idx]
-            pn = p[idx] + rng.normal(scale=noise_pos_m, size=(len(idx), 3))
-            kn = knowledge_action(model, Rn, pn, method, control, prev[idx])
-            parts.append(_rows(idx, step, c, Rn, pn, kn.action))
-        prev[idx] = ka.stage
-        R[idx], p[idx] = apply_action(R[idx], p[idx], ka.action)
-        active[idx[p[idx, 2] <= stop_depth]] = False
+            Rn = Rotation.from_rotvec(rng.normal(scale=noise_rot_rad, size=(len(s.idx), 3))
+                                      ).as_matrix() @ s.R
+            pn = s.p + rng.normal(scale=noise_pos_m, size=(len(s.idx), 3))
+            kn = knowledge_action(model, Rn, pn, method, control, s.previous_stage)
+            parts.append(_rows(s.idx, s.step, c, Rn, pn, kn.action))
     return pd.concat(parts, ignore_index=True)
 
 
-def _rows(start: np.ndarray, step: int, copy: int, R: np.ndarray, p: np.ndarray,
+def _rows(start: np.ndarray, step: int | np.ndarray, copy: int, R: np.ndarray, p: np.ndarray,
           action: np.ndarray) -> pd.DataFrame:
     df = pd.DataFrame(np.hstack([policy_state(R, p), action]),
                       columns=[*STATE_COLUMNS, *ACTION_COLUMNS])
@@ -84,21 +82,88 @@ def _rows(start: np.ndarray, step: int, copy: int, R: np.ndarray, p: np.ndarray,
     return df
 
 
-def naive_dataset(poses: pd.DataFrame, stride: int, control: ControlParams) -> pd.DataFrame:
-    """Demonstration states and their increments ``stride`` frames later (EXP_3).
+def _demo_poses(poses: pd.DataFrame) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """``(demo, R (F, 3, 3), p (F, 3))`` per demonstration of ``poses.parquet``, sorted."""
+    out = []
+    for name, d in poses.groupby("demo", sort=True):
+        d = d.sort_values("frame")
+        out.append((str(name), se3.quat_to_matrix(d[list(schemas.PEG_POSE[3:])].to_numpy()),
+                    d[list(schemas.PEG_POSE[:3])].to_numpy()))
+    return out
+
+
+def frame_phases(path: np.ndarray, n_frames: int, ref_frames: int) -> np.ndarray:
+    """Phase ``(F,)`` of every demonstration frame from its DTW warping path.
+
+    ``path (L, 2)`` pairs (demo frame, reference frame); a frame matched to several
+    reference frames takes their mean; reference frame ``j`` is at phase
+    ``j / (ref_frames - 1)`` (the aligned sets resample the reference's time axis
+    linearly onto [0, 1]).
+    """
+    sums = np.bincount(path[:, 0], weights=path[:, 1], minlength=n_frames)
+    counts = np.bincount(path[:, 0], minlength=n_frames)
+    if np.any(counts[:n_frames] == 0):
+        raise ValueError("the warping path does not cover every frame")
+    return sums[:n_frames] / counts[:n_frames] / max(ref_frames - 1, 1)
+
+
+def demo_target_dataset(poses: pd.DataFrame, paths: pd.DataFrame, model: SkillModel,
+                        method: MethodParams, control: ControlParams,
+                        source: str = "paths.parquet") -> pd.DataFrame:
+    """Demonstration states labelled with the knowledge action's target rule (EXP_3).
+
+    Parameters
+    ----------
+    poses : ``poses.parquet`` (peg pose in H per frame).
+    paths : ``paths.parquet`` of the alignment the model was fitted on
+        (``representation, demo, frame, ref_frame``); frames are positions in each
+        demonstration's frame order.
+    model : the skill model whose time stages (``bounds`` on ``phase``) and mating
+        depth define the targets; only its stage boundaries are used.
+    method : ``target`` (midpoint or start of the next stage).
+
+    Returns
+    -------
+    DataFrame with :data:`DATASET_COLUMNS`: ``start_id`` the demonstration's index,
+    ``step`` its frame position, ``copy`` 0.
+    """
+    paths = paths[paths["representation"] == model.representation]
+    ref_frames = int(paths["ref_frame"].max()) + 1
+    K = model.n_stages
+    starts = model.phase[model.bounds[:, 0]]
+    target_phase = np.append(model.stage_phase(np.arange(1, K), method.target), np.inf)
+    parts = []
+    for k, (name, R, p) in enumerate(_demo_poses(poses)):
+        path = paths.loc[paths["demo"] == name, ["frame", "ref_frame"]].to_numpy()
+        if len(path) == 0:
+            raise InputError(source, f"demo {name!r}", "a warping path for every demonstration "
+                             "of poses.parquet", "none")
+        phase = frame_phases(path, len(p), ref_frames)
+        stage = np.clip(np.searchsorted(starts, phase, side="right") - 1, 0, K - 1)
+        goal = target_phase[stage]
+        j = np.minimum(np.searchsorted(phase, goal, side="left"), len(p) - 1)
+        R_t, p_t = R[j].copy(), p[j].copy()
+        last = ~np.isfinite(goal)
+        R_t[last] = nearest_aligned(R[last])
+        p_t[last] = np.array([0.0, 0.0, -model.depth])
+        a = clip_action(pose_increment(R, p, R_t, p_t), control)
+        parts.append(_rows(np.full(len(p), k), np.arange(len(p)), 0, R, p, a))
+    return pd.concat(parts, ignore_index=True)
+
+
+def per_frame_dataset(poses: pd.DataFrame, stride: int, control: ControlParams) -> pd.DataFrame:
+    """Demonstration states and their increments ``stride`` frames later (the 0.1 labels).
 
     ``poses`` is the ``poses.parquet`` table (peg pose in H per frame); the action of a
-    frame is the increment to the pose ``stride`` frames later, clipped.
+    frame is the increment to the pose ``stride`` frames later (one control period),
+    clipped.
     """
     parts = []
-    for k, (_, d) in enumerate(poses.groupby("demo", sort=True)):
-        d = d.sort_values("frame")
-        R = se3.quat_to_matrix(d[list(schemas.PEG_POSE[3:])].to_numpy())
-        p = d[list(schemas.PEG_POSE[:3])].to_numpy()
+    for k, (_, R, p) in enumerate(_demo_poses(poses)):
         if len(p) <= stride:
             continue
         a = clip_action(pose_increment(R[:-stride], p[:-stride], R[stride:], p[stride:]),
                         control)
-        parts.append(_rows(np.full(len(a), k), 0, 0, R[:-stride], p[:-stride], a)
-                     .assign(step=np.arange(len(a))))
+        parts.append(_rows(np.full(len(a), k), np.arange(len(a)), 0, R[:-stride],
+                           p[:-stride], a))
     return pd.concat(parts, ignore_index=True)

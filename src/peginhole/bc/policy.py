@@ -1,15 +1,18 @@
-"""The BC policy: an MLP from the 7-number state to the 6-number action (SPEC §4).
+"""The BC policy: an MLP from the 7-number state to the 6-number action.
 
-Six hidden layers of 100 units (the paper), ReLU, standardised inputs and outputs
-(the normalisation lives in the model, the datasets stay SI), MSE loss, Adam, a
-validation split and early stopping; deterministic on the CPU for a fixed seed.
+Six hidden layers of 100 units (the paper), ReLU. Inside the network the state's
+quaternion becomes the first two columns of its rotation matrix (a continuous
+encoding: with ``w >= 0`` canonicalisation the quaternion of an aligned peg flips
+sign between neighbouring poses); inputs and outputs are standardised in the model
+(the datasets stay SI). MSE loss, Adam, a fixed number of gradient steps for every
+dataset, the best validation checkpoint kept. Training is seeded and deterministic
+on the CPU (docs/reproducibility.md).
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import warnings
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -20,34 +23,52 @@ from torch import nn
 
 from peginhole.config import ControlParams, TrainParams
 from peginhole.control.actions import clip_action
+from peginhole.reproducibility import pin_cpu_kernels
+
+FORMAT_VERSION = 2
+N_FEATURES = 9
+"""Network inputs: tip position (3) and the first two rotation-matrix columns (6)."""
+
+
+def state_features(state: torch.Tensor) -> torch.Tensor:
+    """Network features ``(B, 9)`` of states ``(B, 7)`` = ``(p, qx, qy, qz, qw)``.
+
+    The position, then the first two columns of the rotation matrix of the quaternion
+    (Zhou et al. 2019): quadratic in q, so q and -q give the same features.
+    """
+    p, x, y, z, w = state[:, :3], state[:, 3], state[:, 4], state[:, 5], state[:, 6]
+    col0 = torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)], 1)
+    col1 = torch.stack([2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)], 1)
+    return torch.cat([p, col0, col1], dim=1)
 
 
 class Policy(nn.Module):
-    """MLP with input and output standardisation built in.
+    """MLP with the rotation encoding and the standardisation built in.
 
-    ``forward`` maps states ``(B, 7)`` (SI units) to actions ``(B, 6)`` (SI units).
+    ``forward`` maps states ``(B, 7)`` (SI units, float64) to actions ``(B, 6)``
+    (SI units, float64).
     """
 
     def __init__(self, hidden_layers: int, hidden_units: int):
         super().__init__()
         layers: list[nn.Module] = []
-        width = 7
+        width = N_FEATURES
         for _ in range(hidden_layers):
             layers += [nn.Linear(width, hidden_units), nn.ReLU()]
             width = hidden_units
         layers.append(nn.Linear(width, 6))
         self.net = nn.Sequential(*layers)
-        self.register_buffer("x_mean", torch.zeros(7, dtype=torch.float64))
-        self.register_buffer("x_std", torch.ones(7, dtype=torch.float64))
+        self.register_buffer("x_mean", torch.zeros(N_FEATURES, dtype=torch.float64))
+        self.register_buffer("x_std", torch.ones(N_FEATURES, dtype=torch.float64))
         self.register_buffer("y_mean", torch.zeros(6, dtype=torch.float64))
         self.register_buffer("y_std", torch.ones(6, dtype=torch.float64))
 
     def normalised(self, x: torch.Tensor) -> torch.Tensor:
-        """Standardised prediction for standardised inputs (used for the loss)."""
+        """Standardised prediction ``(B, 6)`` for standardised features ``(B, 9)``."""
         return self.net(x)
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        x = ((state.double() - self.x_mean) / self.x_std).float()  # (B, 7)
+        x = ((state_features(state.double()) - self.x_mean) / self.x_std).float()  # (B, 9)
         return self.net(x).double() * self.y_std + self.y_mean  # (B, 6)
 
 
@@ -59,20 +80,25 @@ def train_policy(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed
                  ) -> tuple[Policy, list[dict[str, float]]]:
     """Fit a :class:`Policy` to ``states (N, 7)`` and ``actions (N, 6)``.
 
-    The validation split, the initialisation and the batch order all come from
-    generators seeded with ``seed``. Returns the policy at the epoch of the lowest
-    validation loss and the per-epoch curve (``epoch, train_loss, val_loss``, MSE in
-    standardised units).
+    ``cfg.gradient_steps`` Adam steps on mini-batches of ``cfg.batch_size`` drawn
+    without replacement, epoch after epoch; the validation loss is measured every
+    ``cfg.eval_every`` steps. The validation split, the initialisation and the batch
+    order all come from generators seeded with ``seed``; one thread, deterministic
+    algorithms. Returns the policy at the best validation loss and the curve
+    (``step, epoch, train_loss, val_loss``: MSE in standardised units, the training
+    loss averaged since the previous point).
     """
-    torch.set_num_threads(cfg.threads)
+    pin_cpu_kernels()
+    torch.set_num_threads(1)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(states))
     n_val = max(1, round(cfg.val_fraction * len(states)))
     val, tr = order[:n_val], order[n_val:]
-    x_mean, x_std = _standardisation(states[tr])
+    features = state_features(torch.tensor(states, dtype=torch.float64)).numpy()
+    x_mean, x_std = _standardisation(features[tr])
     y_mean, y_std = _standardisation(actions[tr])
-    X = torch.tensor((states - x_mean) / x_std, dtype=torch.float32)
+    X = torch.tensor((features - x_mean) / x_std, dtype=torch.float32)
     Y = torch.tensor((actions - y_mean) / y_std, dtype=torch.float32)
     torch.manual_seed(seed)
     policy = Policy(cfg.hidden_layers, cfg.hidden_units)
@@ -82,49 +108,74 @@ def train_policy(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed
     opt = torch.optim.Adam(policy.net.parameters(), lr=cfg.learning_rate)
     gen = torch.Generator().manual_seed(seed)
     tr_t, val_t = torch.tensor(tr), torch.tensor(val)
-    best, best_state, stale, curve = np.inf, None, 0, []
-    for epoch in range(cfg.max_epochs):
-        policy.train()
-        perm = tr_t[torch.randperm(len(tr_t), generator=gen)]
-        total = 0.0
-        for start in range(0, len(perm), cfg.batch_size):
-            b = perm[start:start + cfg.batch_size]
-            loss = nn.functional.mse_loss(policy.normalised(X[b]), Y[b])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * len(b)
-        policy.eval()
-        with torch.no_grad():
-            val_loss = float(nn.functional.mse_loss(policy.normalised(X[val_t]), Y[val_t]))
-        curve.append({"epoch": epoch, "train_loss": total / len(perm), "val_loss": val_loss})
-        if val_loss < best:
-            best, best_state, stale = val_loss, copy.deepcopy(policy.state_dict()), 0
-        else:
-            stale += 1
-            if stale >= cfg.patience:
-                break
+    batch = min(cfg.batch_size, len(tr_t))
+    best, best_state, curve = np.inf, None, []
+    perm, cursor, total, seen = tr_t[torch.randperm(len(tr_t), generator=gen)], 0, 0.0, 0
+    policy.train()
+    for step in range(1, cfg.gradient_steps + 1):
+        if cursor + batch > len(perm):
+            perm, cursor = tr_t[torch.randperm(len(tr_t), generator=gen)], 0
+        b = perm[cursor:cursor + batch]
+        cursor += batch
+        loss = nn.functional.mse_loss(policy.normalised(X[b]), Y[b])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        total, seen = total + float(loss.detach()) * len(b), seen + len(b)
+        if step % cfg.eval_every == 0 or step == cfg.gradient_steps:
+            policy.eval()
+            with torch.no_grad():
+                val_loss = float(nn.functional.mse_loss(policy.normalised(X[val_t]), Y[val_t]))
+            policy.train()
+            curve.append({"step": step, "epoch": step * batch / len(tr_t),
+                          "train_loss": total / seen, "val_loss": val_loss})
+            total, seen = 0.0, 0
+            if val_loss < best:
+                best, best_state = val_loss, copy.deepcopy(policy.state_dict())
     policy.load_state_dict(best_state)
     policy.eval()
     return policy, curve
 
 
+def training_summary(curve: list[dict[str, float]], n_rows: int) -> dict[str, Any]:
+    """Best and final validation loss, their steps, and the epochs the steps made."""
+    best = min(curve, key=lambda c: c["val_loss"])
+    return {"best_val_loss": best["val_loss"], "best_step": int(best["step"]),
+            "final_val_loss": curve[-1]["val_loss"], "gradient_steps": int(curve[-1]["step"]),
+            "epochs": curve[-1]["epoch"], "rows": n_rows}
+
+
 def save_policy(policy: Policy, folder: Path, cfg: TrainParams) -> None:
-    """Write ``weights.pt`` (state dict), ``policy.pt`` (TorchScript), ``policy.json``."""
+    """Write ``weights.pt`` (state dict), ``policy.json`` (architecture, format), and the
+    exports ``policy.onnx`` and ``policy.pt2`` (:mod:`peginhole.bc.export`)."""
+    from peginhole.bc.export import export_onnx, export_program
+
     folder.mkdir(parents=True, exist_ok=True)
     torch.save(policy.state_dict(), folder / "weights.pt")
-    with warnings.catch_warnings():  # TorchScript is deprecated in torch 2.13 but still works
-        warnings.simplefilter("ignore", DeprecationWarning)
-        torch.jit.script(policy).save(str(folder / "policy.pt"))
-    (folder / "policy.json").write_text(json.dumps({"format_version": 1, **asdict(cfg)},
-                                                   indent=2) + "\n")
+    export_onnx(policy, folder / "policy.onnx")
+    export_program(policy, folder / "policy.pt2")
+    meta = {"format_version": FORMAT_VERSION, "inputs": "state (B, 7) float64: tip m, "
+            "quaternion x y z w", "outputs": "action (B, 6) float64: dp m, dr rad",
+            "hidden_layers": cfg.hidden_layers, "hidden_units": cfg.hidden_units,
+            "train": asdict(cfg)}
+    (folder / "policy.json").write_text(json.dumps(meta, indent=2) + "\n")
 
 
 def load_policy(folder: Path) -> Policy:
     """Rebuild a :class:`Policy` from ``weights.pt`` and ``policy.json``."""
-    meta: dict[str, Any] = json.loads((folder / "policy.json").read_text())
+    from peginhole.errors import InputError
+
+    meta_path = Path(folder) / "policy.json"
+    try:
+        meta: dict[str, Any] = json.loads(meta_path.read_text())
+    except FileNotFoundError:
+        raise InputError(meta_path, "file", "a policy (run the train stage)",
+                         "no such file") from None
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise InputError(meta_path, "format_version", str(FORMAT_VERSION),
+                         repr(meta.get("format_version")))
     policy = Policy(meta["hidden_layers"], meta["hidden_units"])
-    policy.load_state_dict(torch.load(folder / "weights.pt", weights_only=True))
+    policy.load_state_dict(torch.load(Path(folder) / "weights.pt", weights_only=True))
     policy.eval()
     return policy
 
@@ -148,6 +199,7 @@ class PolicyController:
 
     def __call__(self, state: np.ndarray) -> np.ndarray:
         if self._policy is None:
+            pin_cpu_kernels()
             torch.set_num_threads(1)
             self._policy = load_policy(self.folder)
         with torch.no_grad():

@@ -3,7 +3,8 @@
 From seeded task-space states, apply the knowledge action at every step (the pose
 becomes the clipped target exactly) and classify each episode:
 
-* *clean insertion*: the tip reaches the mating depth (within ``depth_tolerance_m``)
+* *clean insertion*: the tip reaches the mating depth (within
+  ``success.depth_tolerance_m``)
   with lateral offset below ``insert_x_m`` and tilt below ``insert_beta_rad``, and
   never entered misaligned;
 * *misaligned entry*: at some step the tip is below the mouth with lateral offset
@@ -20,10 +21,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from peginhole.config import CheckParams, ControlParams, MethodParams, PartsParams
-from peginhole.control.actions import apply_action
-from peginhole.skill.knowledge import knowledge_action
+from peginhole.config import CheckParams, ControlParams, MethodParams, PartsParams, SuccessParams
 from peginhole.skill.model import SkillModel
+from peginhole.skill.rollout import knowledge_rollout
 from peginhole.task_space import tilt_of
 
 
@@ -58,34 +58,26 @@ class CheckResult(NamedTuple):
 
 def kinematic_rollout(
     model: SkillModel, R0: np.ndarray, p0: np.ndarray, method: MethodParams,
-    control: ControlParams, check: CheckParams, parts: PartsParams,
+    control: ControlParams, check: CheckParams, parts: PartsParams, success: SuccessParams,
 ) -> CheckResult:
     """Roll the knowledge action out from start poses ``R0 (S, 3, 3)``, ``p0 (S, 3)``."""
     R, p = R0.copy(), p0.copy()
     n = len(p)
-    prev = np.full(n, -1)
-    active = np.ones(n, bool)
     inserted = np.zeros(n, bool)
     misaligned = np.zeros(n, bool)
     steps = np.full(n, check.max_steps)
     back = np.zeros(n, int)
-    reach = -(parts.depth_m - check.depth_tolerance_m)
-    for step in range(check.max_steps):
-        idx = np.flatnonzero(active)
-        if len(idx) == 0:
-            break
-        ka = knowledge_action(model, R[idx], p[idx], method, control, prev[idx])
-        back[idx] += (prev[idx] >= 0) & (ka.stage < prev[idx])
-        prev[idx] = ka.stage
-        R[idx], p[idx] = apply_action(R[idx], p[idx], ka.action)
-        x = np.hypot(p[idx, 0], p[idx, 1])
-        beta = tilt_of(R[idx])
-        misaligned[idx] |= (p[idx, 2] < 0.0) & ((x > check.entry_x_m)
-                                                | (beta > check.entry_beta_rad))
-        done = p[idx, 2] <= reach
-        inserted[idx[done]] = True
-        steps[idx[done]] = step + 1
-        active[idx[done]] = False
+    reach = -(parts.depth_m - success.depth_tolerance_m)
+    for s in knowledge_rollout(model, R0, p0, method, control, check.max_steps, reach):
+        back[s.idx] += (s.previous_stage >= 0) & (s.ka.stage < s.previous_stage)
+        R[s.idx], p[s.idx] = s.R_next, s.p_next
+        x = np.hypot(s.p_next[:, 0], s.p_next[:, 1])
+        beta = tilt_of(s.R_next)
+        misaligned[s.idx] |= (s.p_next[:, 2] < 0.0) & ((x > check.entry_x_m)
+                                                       | (beta > check.entry_beta_rad))
+        done = s.p_next[:, 2] <= reach
+        inserted[s.idx[done]] = True
+        steps[s.idx[done]] = s.step + 1
     x = np.hypot(p[:, 0], p[:, 1])
     beta = tilt_of(R)
     clean = inserted & ~misaligned & (x < check.insert_x_m) & (beta < check.insert_beta_rad)

@@ -2,7 +2,7 @@
 
 The relative pose is the hole in the peg frame, ``T = inv(T_P) @ T_H`` (Eq. 1), with
 ``R = [n_x n_y n_z]`` and ``p = [p_x p_y p_z]``. This module reads the equations as
-shared/SPEC.md §3 fixes them:
+docs/method.md explains:
 
 * ``x = hypot(p_x, p_y)`` and ``z = p_z`` (Eqs. 2, 3), metres;
 * ``φ = atan2(p_y, p_x)`` (Eq. 4; the printed ``arctan(p_x/p_y)`` read as a typo);
@@ -148,7 +148,36 @@ def inverse_geometric_features(f: GeometricFeatures) -> tuple[np.ndarray, np.nda
     return R, p
 
 
-def cartesian_features(R_peg: np.ndarray, p_peg: np.ndarray) -> np.ndarray:
+R_ALIGNED = np.diag([1.0, -1.0, -1.0])
+"""The nominal aligned orientation of the peg frame in the hole frame (z_P along -z_H)."""
+
+ROTATION_ENCODINGS = ("relative", "absolute")
+
+
+def cartesian_rotation(R_peg: np.ndarray, encoding: str = "relative") -> np.ndarray:
+    """The rotation whose vector the Cartesian features hold, ``(N, 3, 3)``.
+
+    ``relative``: ``R0ᵀ R`` with ``R0 = diag(1, -1, -1)``, so an aligned peg is a pure
+    spin about z and tilt lives in the x and y components near zero. ``absolute``:
+    ``R`` itself (the 0.1 encoding; every aligned peg sits at a rotation angle of π,
+    the rotation vector's branch cut).
+    """
+    if encoding == "relative":
+        return R_ALIGNED.T @ R_peg
+    if encoding == "absolute":
+        return np.asarray(R_peg, dtype=float)
+    raise ValueError(f"encoding: expected one of {ROTATION_ENCODINGS}, found {encoding!r}")
+
+
+def cartesian_rotation_inverse(R_enc: np.ndarray, encoding: str = "relative") -> np.ndarray:
+    """The peg rotation ``(N, 3, 3)`` from the encoded rotation (inverse of the above)."""
+    if encoding == "relative":
+        return R_ALIGNED @ R_enc
+    return cartesian_rotation(R_enc, encoding)
+
+
+def cartesian_features(R_peg: np.ndarray, p_peg: np.ndarray,
+                       encoding: str = "relative") -> np.ndarray:
     """Cartesian features: peg pose in the hole frame as position and rotation vector.
 
     Parameters
@@ -157,9 +186,12 @@ def cartesian_features(R_peg: np.ndarray, p_peg: np.ndarray) -> np.ndarray:
         in time order (the rotation vectors are unwrapped along it, see
         :func:`peginhole.maths.se3.rotvec_unwrapped`).
     p_peg : (N, 3) peg tip in the hole frame, m.
+    encoding : ``relative`` (rotation vector of ``R0ᵀ R``) or ``absolute`` (of ``R``),
+        see :func:`cartesian_rotation`.
 
     Returns
     -------
     (N, 6) array ``[px, py, pz, rx, ry, rz]``: metres, then radians.
     """
-    return np.concatenate([np.asarray(p_peg, dtype=float), se3.rotvec_unwrapped(R_peg)], axis=1)
+    r = se3.rotvec_unwrapped(cartesian_rotation(R_peg, encoding))
+    return np.concatenate([np.asarray(p_peg, dtype=float), r], axis=1)

@@ -46,7 +46,7 @@ def rotvec_unwrapped(R: np.ndarray) -> np.ndarray:
     """Rotation vectors ``(N, 3)`` of a sequence of rotations, continuous along the sequence.
 
     A rotation vector ``r`` and ``r - 2π r/|r|`` describe the same rotation. Near a
-    rotation angle of π (where every aligned peg in the hole frame sits, SPEC §2)
+    rotation angle of π (where every aligned peg in the hole frame sits)
     scipy's principal value ``|r| <= π`` flips sign between neighbouring samples.
     The first sample takes the principal value; each later one takes, among
     ``r + 2πk r̂`` for ``k ∈ {-1, 0, 1}``, the one closest to its predecessor.

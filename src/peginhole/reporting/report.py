@@ -1,140 +1,248 @@
-"""The evaluation report: success table, the paper's ranking, roll-out figures.
+"""The evaluation report: tables per control mode, paired tests, the paper's claims.
 
-Pure functions from the per-experiment metrics and trajectories to figures, Markdown
-and HTML.
+Pure functions from the per-experiment metrics and episode tables to comparisons,
+Markdown and HTML; the figures are in :mod:`peginhole.reporting.plots`.
+
+Comparisons are paired: every experiment ran on the same initial states (and episode
+seeds), so experiments A and B are compared state by state with an exact McNemar test
+(:func:`peginhole.reporting.stats.mcnemar_exact`). A BC experiment has one run per
+training seed. Seeds are paired by index when both sides have them; a single run is
+paired with every seed of the other side. Each pairing is a test on its own states,
+and A and B count as different only if every pairing shows the same direction: the
+comparison's p-value is the largest of its pairings' (an intersection-union test,
+valid without assuming the seeds agree), Holm-adjusted over every comparison of a
+control mode.
 """
 
 from __future__ import annotations
 
 import html
 import itertools
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-DESCRIPTIONS = {
-    "exp_1": "geometric ProMP + BC",
-    "exp_2": "Cartesian ProMP + BC",
-    "exp_3": "naive BC (demonstrations only)",
-    "exp_4": "geometric ProMP alone",
-    "exp_5": "Cartesian ProMP alone",
-    "gen_1": "EXP_1 policy, 10 mm peg",
-    "gen_2": "EXP_1 policy, 15 mm peg",
-    "exp_1_literal": "EXP_1, paper read literally",
-    "exp_4_literal": "EXP_4, paper read literally",
-}
-PAPER_ORDER = ("exp_1", "exp_3", "exp_2", "exp_4", "exp_5")
-"""The paper's qualitative ranking: EXP_1 best, naive BC close behind, the rest lower."""
+from peginhole.reporting.stats import holm, mcnemar_exact
+
+ALPHA = 0.05
 
 
-def _pct(v: float) -> str:
-    return f"{100 * v:.1f}%"
+@dataclass(frozen=True)
+class Result:
+    """One experiment under one control mode: its metrics and its episodes."""
+
+    key: str
+    metrics: dict[str, Any]
+    episodes: pd.DataFrame
 
 
-def table_rows(metrics: dict[str, dict[str, Any]]) -> list[list[str]]:
+def label(key: str, m: dict[str, Any]) -> str:
+    """``EXP_4 (trajectory)``: the paper's name and the variant of the table key."""
+    name = m["experiment"].upper()
+    variant = key[len(m["experiment"]):].strip("_").replace("_", " ")
+    return f"{name} ({variant})" if variant else name
+
+
+def _outcomes(episodes: pd.DataFrame, seed: int) -> pd.Series:
+    return episodes[episodes["seed"] == seed].set_index("state_id")["success"].sort_index()
+
+
+def _pairings(a: pd.DataFrame, b: pd.DataFrame) -> list[tuple[int, int]]:
+    sa, sb = sorted(a["seed"].unique()), sorted(b["seed"].unique())
+    if len(sa) == 1:
+        return [(sa[0], s) for s in sb]
+    if len(sb) == 1:
+        return [(s, sb[0]) for s in sa]
+    return list(zip(sa, sb, strict=False))
+
+
+def compare(a: Result, b: Result) -> dict[str, Any]:
+    """Paired comparison of ``a`` and ``b`` (see the module doc); p not yet adjusted."""
+    tests = []
+    for seed_a, seed_b in _pairings(a.episodes, b.episodes):
+        xa, xb = _outcomes(a.episodes, seed_a), _outcomes(b.episodes, seed_b)
+        common = xa.index.intersection(xb.index)
+        t = mcnemar_exact(xa.loc[common].to_numpy(), xb.loc[common].to_numpy())
+        tests.append({"seed_a": int(seed_a), "seed_b": int(seed_b), **t._asdict()})
+    signs = {np.sign(t["only_a"] - t["only_b"]) for t in tests}
+    consistent = len(signs) == 1 and 0 not in signs
+    p = max(t["p_value"] for t in tests) if consistent else 1.0
+    only_a, only_b = sum(t["only_a"] for t in tests), sum(t["only_b"] for t in tests)
+    return {"a": a.key, "b": b.key, "rate_a": a.metrics["success_rate"],
+            "rate_b": b.metrics["success_rate"], "only_a": only_a, "only_b": only_b,
+            "better": a.key if only_a > only_b else b.key if only_b > only_a else None,
+            "p_value": p, "pairings": tests}
+
+
+def comparisons(results: dict[str, Result]) -> list[dict[str, Any]]:
+    """Every pair of experiments of one control mode, with Holm-adjusted p-values."""
+    keys = list(results)
+    out = [compare(results[a], results[b]) for i, a in enumerate(keys) for b in keys[i + 1:]]
+    for c, adjusted in zip(out, holm([c["p_value"] for c in out]), strict=True):
+        c["p_holm"] = adjusted
+        c["significant"] = adjusted < ALPHA
+    return out
+
+
+def _find(comps: list[dict[str, Any]], a: str, b: str) -> dict[str, Any] | None:
+    for c in comps:
+        if {c["a"], c["b"]} == {a, b}:
+            return c
+    return None
+
+
+def ranking(results: dict[str, Result], comps: list[dict[str, Any]],
+            keys: list[str]) -> str:
+    """``EXP_1 ≈ EXP_4 > EXP_3``: ``keys`` by pooled rate; ``>`` where the paired test
+    between neighbours is significant, ``≈`` where it is not."""
+    ordered = sorted(keys, key=lambda k: -results[k].metrics["success_rate"])
+    text = label(ordered[0], results[ordered[0]].metrics)
+    for prev, k in itertools.pairwise(ordered):
+        c = _find(comps, prev, k)
+        text += " > " if c and c["significant"] else " ≈ "
+        text += label(k, results[k].metrics)
+    return text
+
+
+PAPER_CLAIMS = (
+    ("exp_1", "exp_3", "better", "EXP_1 (geometric ProMP + BC) beats naive BC (EXP_3), "
+     "which comes close behind"),
+    ("exp_1", "exp_2", "better", "EXP_1 beats Cartesian ProMP + BC (EXP_2)"),
+    ("exp_1", "exp_4", "better", "EXP_1 beats the geometric ProMP alone (EXP_4)"),
+    ("exp_1", "exp_5", "better", "EXP_1 beats the Cartesian ProMP alone (EXP_5)"),
+    ("exp_4", "exp_5", "same", "EXP_4 and EXP_5 do not differ significantly"),
+)
+"""The paper's claims (its Sec. 5 discussion): ``(a, b, "better" | "same", text)``."""
+
+
+def claim_verdicts(results: dict[str, Result], comps: list[dict[str, Any]]) -> list[str]:
+    """One sentence per claim of the paper: what the paired tests say about it."""
+    lines = []
+    for a, b, kind, text in PAPER_CLAIMS:
+        c = _find(comps, a, b)
+        if c is None:
+            continue
+        ra, rb = results[a].metrics["success_rate"], results[b].metrics["success_rate"]
+        only_a, only_b = (c["only_a"], c["only_b"]) if c["a"] == a else (c["only_b"], c["only_a"])
+        stats = (f"{100 * ra:.1f}% vs {100 * rb:.1f}%, discordant {only_a}:{only_b}, "
+                 f"Holm p = {c['p_holm']:.3g}")
+        if kind == "same":
+            verdict = "consistent" if not c["significant"] else "not supported"
+        elif c["significant"]:
+            verdict = "supported" if c["better"] == a else "contradicted"
+        else:
+            verdict = "not separated"
+        lines.append(f"- {text}: **{verdict}** ({stats}).")
+    return lines
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.1f}%"
+
+
+HEADER = ["experiment", "controller", "reading", "peg", "success", "95% Wilson",
+          "per seed", "mean steps", "main failures", "contact (successes)"]
+
+
+def table_rows(results: dict[str, Result]) -> list[list[str]]:
     rows = []
-    for name, m in metrics.items():
-        failures = ", ".join(f"{k} {v}" for k, v in m["failure_reasons"].items()) or "-"
+    for key, r in results.items():
+        m = r.metrics
+        failures = ", ".join(f"{k} {v}" for k, v in list(m["failure_reasons"].items())[:3]) or "-"
+        seeds = m["per_seed"]
+        per_seed = "-" if not seeds else (f"{100 * min(seeds):.1f}-{100 * max(seeds):.1f}% "
+                                          f"({len(seeds)})")
+        c = m["contact"]
+        contact = "-" if not c["n_successes"] else (
+            f"{_pct(c['share_with_contact'])}, peak {c['peak_force_median_n']:.0f} / "
+            f"{c['peak_force_p95_n']:.0f} N")
         steps = m["mean_steps_to_success"]
-        rows.append([name.upper(), DESCRIPTIONS.get(name, ""),
+        rows.append([label(key, m), m["description"], m["reading"] or "-",
                      f"{1e3 * m['peg_diameter_m']:.0f} mm", _pct(m["success_rate"]),
-                     f"[{_pct(m['wilson_low'])}, {_pct(m['wilson_high'])}]",
-                     "-" if steps is None else f"{steps:.1f}", failures])
+                     f"[{_pct(m['wilson_low'])}, {_pct(m['wilson_high'])}]", per_seed,
+                     "-" if steps is None else f"{steps:.1f}", failures, contact])
     return rows
 
 
-HEADER = ["experiment", "controller", "peg", "success", "95% Wilson", "mean steps",
-          "failures"]
+def markdown_table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *("| " + " | ".join(r) + " |" for r in rows)]
 
 
-def ranking_text(metrics: dict[str, dict[str, Any]]) -> str:
-    """Compare the observed ranking of EXP_1..EXP_5 with the paper's."""
-    present = [e for e in PAPER_ORDER if e in metrics]
-    observed = sorted(present, key=lambda e: -metrics[e]["success_rate"])
-    lines = [f"Observed ranking: {' > '.join(e.upper() for e in observed)}; the paper's: "
-             f"{' > '.join(e.upper() for e in present)} (EXP_1 best, naive BC close behind, "
-             "Cartesian ProMP + BC and both ProMP-only controllers lower)."]
-    if "exp_1" in metrics and observed and observed[0] == "exp_1":
-        lines.append("EXP_1 is best, as in the paper.")
-    elif "exp_1" in metrics:
-        lines.append(f"EXP_1 is not best: {observed[0].upper()} leads.")
-    overlap = []
-    for a, b in itertools.pairwise(observed):
-        if metrics[a]["wilson_low"] <= metrics[b]["wilson_high"]:
-            overlap.append(f"{a.upper()}/{b.upper()}")
-    if overlap:
-        lines.append("Neighbours whose 95% intervals overlap (not separated at this sample "
-                     f"size): {', '.join(overlap)}.")
-    return " ".join(lines)
+def comparison_rows(comps: list[dict[str, Any]], results: dict[str, Result]
+                    ) -> list[list[str]]:
+    """The comparisons of neighbours in the ranking and of the paper's claims."""
+    keys = sorted(results, key=lambda k: -results[k].metrics["success_rate"])
+    wanted = {frozenset(p) for p in itertools.pairwise(keys)}
+    wanted |= {frozenset((a, b)) for a, b, _, _ in PAPER_CLAIMS}
+    rows = []
+    for c in comps:
+        if frozenset((c["a"], c["b"])) not in wanted:
+            continue
+        la, lb = label(c["a"], results[c["a"]].metrics), label(c["b"], results[c["b"]].metrics)
+        rows.append([f"{la} vs {lb}", f"{c['only_a']}:{c['only_b']}",
+                     str(len(c["pairings"])), f"{c['p_value']:.3g}", f"{c['p_holm']:.3g}",
+                     (label(c["better"], results[c["better"]].metrics) + " better")
+                     if c["significant"] else "not separated"])
+    return rows
 
 
-def markdown(metrics: dict[str, dict[str, Any]], figures: list[str]) -> str:
-    rows = table_rows(metrics)
+COMPARISON_HEADER = ["comparison", "discordant (A only : B only)", "pairings", "p (max)",
+                     "p (Holm)", "verdict"]
+
+
+def markdown(by_mode: dict[str, dict[str, Result]], comps: dict[str, list[dict[str, Any]]],
+             main_keys: list[str], figures: list[str], extra: list[str]) -> str:
+    """The report in Markdown: per control mode a table, the tests, the ranking."""
     out = ["# Peg-in-hole: evaluation report", "",
            "Success rates in PyBullet on the same seeded initial states for every experiment "
-           "(SPEC §5), with 95% Wilson intervals.", "",
-           "| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    out += ["", ranking_text(metrics), ""]
+           "(docs/evaluation.md). BC experiments pool every training seed; the interval is "
+           "the 95% Wilson interval of the pooled rate. Comparisons are exact McNemar tests "
+           "on the paired outcomes, Holm-adjusted per control mode.", ""]
+    for mode, results in by_mode.items():
+        out += [f"## Control mode: {mode}", ""]
+        out += markdown_table(HEADER, table_rows(results))
+        present = [k for k in main_keys if k in results]
+        out += ["", f"**Ranking ({mode})**: {ranking(results, comps[mode], present)} "
+                "(`>`: separated by the paired test, `≈`: not separated).", "",
+                "Paired comparisons (ranking neighbours and the paper's claims):", ""]
+        out += markdown_table(COMPARISON_HEADER, comparison_rows(comps[mode], results))
+        out += ["", "The paper's claims under this control mode:", ""]
+        out += [*claim_verdicts(results, comps[mode]), ""]
+    out += extra
     for f in figures:
-        out += [f"![{Path(f).stem}]({f})", ""]
+        out += [f"![{f.rsplit('/', 1)[-1].rsplit('.', 1)[0]}]({f})", ""]
     return "\n".join(out)
 
 
-def html_page(metrics: dict[str, dict[str, Any]], figures: list[str]) -> str:
-    rows = table_rows(metrics)
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in HEADER)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
-                   for r in rows)
-    imgs = "".join(f'<p><img src="{html.escape(f)}" style="max-width:100%"></p>'
-                   for f in figures)
+def html_page(markdown_text: str) -> str:
+    """A minimal HTML rendering of the Markdown report (tables, headings, images)."""
+    body, in_table = [], False
+    for line in markdown_text.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if set(line) <= set("|-"):
+                continue
+            tag = "th" if not in_table else "td"
+            body.append(("<table>" if not in_table else "") + "<tr>" + "".join(
+                f"<{tag}>{html.escape(c)}</{tag}>" for c in cells) + "</tr>")
+            in_table = True
+            continue
+        if in_table:
+            body.append("</table>")
+            in_table = False
+        if line.startswith("!["):
+            src = line[line.index("(") + 1:-1]
+            body.append(f'<p><img src="{html.escape(src)}" style="max-width:100%"></p>')
+        elif line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            body.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    if in_table:
+        body.append("</table>")
     return ("<!doctype html><html><head><meta charset='utf-8'><title>Peg-in-hole report"
             "</title><style>table{border-collapse:collapse}td,th{border:1px solid #999;"
-            "padding:3px 8px}</style></head><body><h1>Peg-in-hole: evaluation report</h1>"
-            f"<table><tr>{head}</tr>{body}</table><p>{html.escape(ranking_text(metrics))}</p>"
-            f"{imgs}</body></html>\n")
-
-
-def plot_success(metrics: dict[str, dict[str, Any]], path: Path) -> None:
-    """Success rates with 95% Wilson intervals (the paper's Fig. 11)."""
-    names = list(metrics)
-    rate = np.array([metrics[n]["success_rate"] for n in names])
-    low = np.maximum(rate - np.array([metrics[n]["wilson_low"] for n in names]), 0.0)
-    high = np.maximum(np.array([metrics[n]["wilson_high"] for n in names]) - rate, 0.0)
-    fig, ax = plt.subplots(figsize=(1.1 * len(names) + 2, 3.5), constrained_layout=True)
-    ax.bar(range(len(names)), 100 * rate, yerr=100 * np.vstack([low, high]), capsize=4,
-           color=["C0" if not n.endswith("literal") else "C3" for n in names])
-    ax.set_xticks(range(len(names)), [n.upper() for n in names], rotation=30, ha="right")
-    ax.set_ylabel("success [%]")
-    ax.set_ylim(0, 105)
-    ax.set_title("success rate, 95% Wilson intervals")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_rollouts(trajectories: dict[str, pd.DataFrame], episodes: dict[str, pd.DataFrame],
-                  path: Path, title: str, rng: np.random.Generator, n_max: int = 200) -> None:
-    """Successful roll-outs: tip height over lateral offset (the paper's Figs. 10, 12)."""
-    names = list(trajectories)
-    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), squeeze=False,
-                             constrained_layout=True, sharey=True)
-    for ax, name in zip(axes[0], names, strict=True):
-        ok = episodes[name].loc[episodes[name]["success"], "state_id"].to_numpy()
-        chosen = rng.choice(ok, size=min(n_max, len(ok)), replace=False) if len(ok) else []
-        traj = trajectories[name]
-        for sid in chosen:
-            t = traj[traj["state_id"] == sid]
-            ax.plot(1e3 * np.hypot(t["px"], t["py"]), 1e3 * t["pz"], lw=0.5, alpha=0.6)
-        ax.axhline(0.0, color="k", lw=0.6)
-        ax.set_title(f"{name.upper()} ({len(chosen)} of {len(ok)} successes)", fontsize=9)
-        ax.set_xlabel("lateral offset [mm]")
-    axes[0, 0].set_ylabel("tip height [mm]")
-    fig.suptitle(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+            "padding:3px 8px}</style></head><body>" + "\n".join(body) + "</body></html>\n")

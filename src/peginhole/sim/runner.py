@@ -38,12 +38,20 @@ def evaluation_states(seed: int, n: int, space: TaskSpaceParams) -> np.ndarray:
     return policy_state(R, p)
 
 
+def episode_seed(seed: int | None, state_id: int) -> int | None:
+    """The seed of episode ``state_id``: the same for every controller on that state."""
+    if seed is None:
+        return None
+    return int(rng_for(seed, "episode", state_id).integers(2**31 - 1))
+
+
 def run_episode(env: Any, controller: Controller, state: np.ndarray, state_id: int,
-                trajectory: bool = False) -> tuple[dict[str, Any], list[tuple]]:
+                trajectory: bool = False, seed: int | None = None
+                ) -> tuple[dict[str, Any], list[tuple]]:
     """One episode from ``state``; the per-episode record and optional per-step rows."""
     if hasattr(controller, "reset"):
         controller.reset()
-    obs, info = env.reset(options={"initial_state": state})
+    obs, info = env.reset(seed=episode_seed(seed, state_id), options={"initial_state": state})
     rows = [(state_id, 0, *obs.tolist())] if trajectory else []
     steps = 0
     while True:
@@ -71,14 +79,15 @@ def _init_worker(controller: Controller, env_kwargs: dict[str, Any]) -> None:
     _WORKER["controller"] = controller
 
 
-def _run_chunk(items: Sequence[tuple[int, np.ndarray]], trajectory: bool):
-    return [run_episode(_WORKER["env"], _WORKER["controller"], s, i, trajectory)
+def _run_chunk(items: Sequence[tuple[int, np.ndarray]], trajectory: bool, seed: int | None):
+    return [run_episode(_WORKER["env"], _WORKER["controller"], s, i, trajectory, seed)
             for i, s in items]
 
 
 def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, Any] | None = None,
              workers: int | None = None, trajectories: bool = False, progress: bool = True,
-             chunk: int = 4) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+             chunk: int = 4, seed: int | None = None, executor: str = "process",
+             scheduler: str | None = None) -> tuple[pd.DataFrame, pd.DataFrame | None]:
     """Run one episode per initial state ``states (K, 7)``.
 
     Parameters
@@ -104,7 +113,7 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
         _init_worker(controller, env_kwargs)
         try:
             for c in chunks:
-                results.extend(_run_chunk(c, trajectories))
+                results.extend(_run_chunk(c, trajectories, seed))
                 bar.update(len(c))
         finally:
             _WORKER.pop("env").close()
@@ -112,7 +121,7 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
         ctx = mp.get_context("fork")
         with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
                                  initargs=(controller, env_kwargs)) as pool:
-            futures = [pool.submit(_run_chunk, c, trajectories) for c in chunks]
+            futures = [pool.submit(_run_chunk, c, trajectories, seed) for c in chunks]
             for f in as_completed(futures):
                 out = f.result()
                 results.extend(out)

@@ -49,6 +49,27 @@ def encode_states(model: SkillModel, R: np.ndarray, p: np.ndarray
     return model.rep.encode(R, p)
 
 
+def conditioned_targets(model: SkillModel, Y: np.ndarray, Z: np.ndarray,
+                        via_phase: np.ndarray, target_phase: np.ndarray, method: MethodParams
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Conditioned ProMP means at ``target_phase (B,)`` given states at ``via_phase (B,)``.
+
+    ``Y (B, D)`` SI features and ``Z`` their standardised values. Returns target features
+    ``(B, D)`` in SI units (unmodelled dimensions, α by default, keep the state's value;
+    magnitudes clipped at 0 with ``method.clip_magnitudes``) and the gains ``(B, D)``.
+    """
+    Zt, gain = model.promp.conditioned_mean(
+        via_phase, Z, model.obs_var, target_phase, dims=model.condition_dims,
+        gain_clip=(0.0, 1.0) if method.clip_gain else None)
+    Yt = model.unstandardise(Zt)
+    free = ~model.condition_dims
+    Yt[:, free] = Y[:, free]
+    if method.clip_magnitudes:
+        for i in model.rep.magnitude_indices:
+            Yt[:, i] = np.maximum(Yt[:, i], 0.0)
+    return Yt, gain
+
+
 def _targets(model: SkillModel, Y: np.ndarray, Z: np.ndarray, extras: np.ndarray,
              via_phase: np.ndarray, next_stage: np.ndarray, method: MethodParams
              ) -> tuple[np.ndarray, np.ndarray]:
@@ -58,18 +79,26 @@ def _targets(model: SkillModel, Y: np.ndarray, Z: np.ndarray, extras: np.ndarray
     phase = model.stage_phase(np.minimum(next_stage, K - 1), method.target)
     if method.final_target == "conditioned":
         phase = np.where(beyond, 1.0, phase)
-    Zt, gain = model.promp.conditioned_mean(
-        via_phase, Z, model.obs_var, phase, dims=model.condition_dims,
-        gain_clip=(0.0, 1.0) if method.clip_gain else None)
-    Yt = model.unstandardise(Zt)
-    free = ~model.condition_dims
-    Yt[:, free] = Y[:, free]  # unmodelled dimensions (α by default) keep the state's value
+    Yt, gain = conditioned_targets(model, Y, Z, via_phase, phase, method)
     if method.final_target == "nominal" and beyond.any():
         Yt[beyond] = model.rep.goal(Y[beyond], extras[beyond], model.depth)
-    if method.clip_magnitudes:
-        for i in model.rep.magnitude_indices:
-            Yt[:, i] = np.maximum(Yt[:, i], 0.0)
     return Yt, gain
+
+
+def locate(model: SkillModel, R: np.ndarray, p: np.ndarray, method: MethodParams,
+           previous_stage: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where poses ``R (B, 3, 3)``, ``p (B, 3)`` are in the skill.
+
+    Returns the features ``Y (B, D)`` (SI), the extras, the standardised ``Z``, the
+    stage of highest likelihood ``(B,)`` (at most ``method.max_back`` behind
+    ``previous_stage`` when given) and the via-point phase ``(B,)``, its midpoint.
+    """
+    Y, extras = encode_states(model, R, p)
+    Z = model.standardise(Y)
+    prev = previous_stage if (previous_stage is not None and method.max_back >= 0) else None
+    stage = classify(model.stages, Z[:, model.likelihood_dims], prev, max(method.max_back, 0))
+    return Y, extras, Z, stage, model.stage_phase(stage, "midpoint")
 
 
 def knowledge_action(
@@ -81,11 +110,7 @@ def knowledge_action(
     ``previous_stage (B,)`` (-1 for none) applies the history constraint of
     ``method.max_back`` for controllers that keep one; ``max_back = -1`` disables it.
     """
-    Y, extras = encode_states(model, R, p)
-    Z = model.standardise(Y)
-    prev = previous_stage if (previous_stage is not None and method.max_back >= 0) else None
-    stage = classify(model.stages, Z[:, model.likelihood_dims], prev, max(method.max_back, 0))
-    via = model.stage_phase(stage, "midpoint")
+    Y, extras, Z, stage, via = locate(model, R, p, method, previous_stage)
 
     def attempt(next_stage: np.ndarray, rows: np.ndarray):
         Yt, gain = _targets(model, Y[rows], Z[rows], extras[rows], via[rows], next_stage, method)

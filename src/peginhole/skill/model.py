@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -19,9 +18,9 @@ from peginhole.errors import InputError
 from peginhole.maths.promp import ProMP
 from peginhole.maths.time_stages import StageGaussians, fit_stage_gaussians, segment
 from peginhole.skill.alignment import AlignedSet
-from peginhole.skill.representations import REPRESENTATIONS
+from peginhole.skill.representations import Cartesian, Geometric, representation
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 MIN_STAGE_FLOOR = 1e-6
 """Stage std floor used when ``stage_cov_floor`` is 0, to keep covariances invertible."""
 
@@ -41,6 +40,7 @@ class SkillModel:
     likelihood_dims, condition_dims : (D,) bool.
     obs_var : via-point observation variance (standardised units).
     depth : mating depth of the parts the demonstrations were recorded with, m.
+    encoding : rotation encoding of the Cartesian features (None for geometric).
     """
 
     representation: str
@@ -56,10 +56,11 @@ class SkillModel:
     condition_dims: np.ndarray
     obs_var: float
     depth: float
+    encoding: str | None = None
 
     @property
-    def rep(self) -> Any:
-        return REPRESENTATIONS[self.representation]
+    def rep(self) -> Geometric | Cartesian:
+        return representation(self.representation, self.encoding)
 
     @property
     def n_stages(self) -> int:
@@ -92,6 +93,7 @@ class SkillModel:
                 "columns": list(self.columns), "n_basis": self.promp.n_basis,
                 "basis_overlap": self.promp.overlap, "joint": self.promp.joint,
                 "obs_var": self.obs_var, "depth_m": self.depth, "n_stages": self.n_stages,
+                "rotation_encoding": self.encoding,
                 "stage_phases": [[float(self.phase[a]), float(self.phase[b])]
                                  for a, b in self.bounds]}
         stem.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
@@ -118,17 +120,18 @@ class SkillModel:
                    arrays["bounds"], StageGaussians(arrays["stage_mean"], cov,
                                                     np.linalg.cholesky(cov)),
                    arrays["likelihood_dims"], arrays["condition_dims"], meta["obs_var"],
-                   meta["depth_m"])
+                   meta["depth_m"], meta["rotation_encoding"])
 
 
-def fit_skill_model(aligned: AlignedSet, representation: str, models: ModelsParams,
-                    method: MethodParams, depth: float) -> SkillModel:
+def fit_skill_model(aligned: AlignedSet, name: str, models: ModelsParams,
+                    method: MethodParams, depth: float,
+                    encoding: str | None = None) -> SkillModel:
     """Fit ProMP, time stages and stage Gaussians to an aligned set.
 
     With ``method.use_alpha`` false, α (geometric only) is left out of the stage
     segmentation, the stage likelihood and the conditioning (SPEC §4a).
     """
-    rep = REPRESENTATIONS[representation]
+    rep = representation(name, encoding)
     D = aligned.Y.shape[2]
     used = np.ones(D, bool)
     if rep.alpha_index is not None and not method.use_alpha:
@@ -142,5 +145,6 @@ def fit_skill_model(aligned: AlignedSet, representation: str, models: ModelsPara
     bounds = segment(mean_traj[:, used], aligned.phase, models.l_thre, models.t_thre)
     stages = fit_stage_gaussians(Z[:, :, used], bounds,
                                  max(method.stage_cov_floor, MIN_STAGE_FLOOR))
-    return SkillModel(representation, tuple(rep.columns), center, scale, aligned.phase,
-                      mean_traj, promp, bounds, stages, used, used.copy(), models.obs_var, depth)
+    return SkillModel(name, tuple(rep.columns), center, scale, aligned.phase,
+                      mean_traj, promp, bounds, stages, used, used.copy(), models.obs_var, depth,
+                      encoding if name == "cartesian" else None)

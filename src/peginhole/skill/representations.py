@@ -2,7 +2,7 @@
 
 Both map peg poses in the hole frame H, ``R (B, 3, 3)`` and tip ``p (B, 3)`` in m, to
 modelled feature vectors ``Y (B, D)`` plus whatever the inverse map needs that is not
-modelled (``extras``), and back.
+modelled (``extras``), and back. :func:`representation` builds one by name.
 """
 
 from __future__ import annotations
@@ -15,12 +15,16 @@ from scipy.spatial.transform import Rotation
 from peginhole.maths import se3
 from peginhole.maths.features import (
     CARTESIAN_COLUMNS,
+    R_ALIGNED,
     TASK_FEATURES,
     GeometricFeatures,
+    cartesian_rotation,
+    cartesian_rotation_inverse,
     geometric_features,
     inverse_geometric_features,
 )
-from peginhole.task_space import R_ALIGNED
+
+NAMES = ("geometric", "cartesian")
 
 
 class Geometric:
@@ -30,9 +34,12 @@ class Geometric:
     columns: ClassVar[tuple[str, ...]] = TASK_FEATURES
     alpha_index: ClassVar[int | None] = 2
     magnitude_indices: ClassVar[tuple[int, ...]] = (0, 3)  # x and β are >= 0
+    encoding: ClassVar[str | None] = None
 
     @staticmethod
-    def encode(R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def encode(R: np.ndarray, p: np.ndarray,
+               reference: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Features ``(B, 4)`` and extras ``(B, 3)``; ``reference`` is unused."""
         f = geometric_features(*se3.invert(R, p))
         return (np.stack([f.x, f.z, f.alpha, f.beta], axis=1),
                 np.stack([f.phi, f.theta, f.handedness], axis=1))
@@ -80,38 +87,57 @@ def _branch_nearest_set(r: np.ndarray, refs: np.ndarray) -> np.ndarray:
 
 
 class Cartesian:
-    """``Y = (p, r)``: tip position (m) and rotation vector (rad) of the peg in H."""
+    """``Y = (p, r)``: tip position (m) and a rotation vector (rad) of the peg in H.
+
+    ``encoding`` ``relative`` (default): ``r = log(R0ᵀ R)``, the rotation relative to
+    the nominal aligned orientation; ``absolute``: ``r = log(R)`` (the 0.1 encoding).
+    """
 
     name: ClassVar[str] = "cartesian"
     columns: ClassVar[tuple[str, ...]] = CARTESIAN_COLUMNS
     alpha_index: ClassVar[int | None] = None
     magnitude_indices: ClassVar[tuple[int, ...]] = ()
 
-    @staticmethod
-    def encode(R: np.ndarray, p: np.ndarray,
+    def __init__(self, encoding: str = "relative"):
+        cartesian_rotation(np.eye(3)[None], encoding)  # validates the name
+        self.encoding = encoding
+
+    def encode(self, R: np.ndarray, p: np.ndarray,
                reference: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Features; the rotation vector takes the branch nearest the points ``reference``.
 
         ``reference (M, 3)``: e.g. the model's mean trajectory; without it, the
         principal value ``|r| <= π``.
         """
-        r = Rotation.from_matrix(R).as_rotvec()
+        r = Rotation.from_matrix(cartesian_rotation(R, self.encoding)).as_rotvec()
         if reference is not None:
             r = _branch_nearest_set(r, reference)
         return np.concatenate([p, r], axis=1), np.zeros((len(p), 0))
 
-    @staticmethod
-    def decode(Y: np.ndarray, extras: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return Rotation.from_rotvec(Y[:, 3:6]).as_matrix(), Y[:, :3].copy()
+    def decode(self, Y: np.ndarray, extras: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        R = cartesian_rotation_inverse(Rotation.from_rotvec(Y[:, 3:6]).as_matrix(),
+                                       self.encoding)
+        return R, Y[:, :3].copy()
 
-    @staticmethod
-    def goal(Y: np.ndarray, extras: np.ndarray, depth: float) -> np.ndarray:
+    def goal(self, Y: np.ndarray, extras: np.ndarray, depth: float) -> np.ndarray:
         """Fully inserted at the aligned orientation nearest the state's."""
-        R = nearest_aligned(Rotation.from_rotvec(Y[:, 3:6]).as_matrix())
-        r = _branch_nearest(Rotation.from_matrix(R).as_rotvec(), Y[:, 3:6])
+        R = nearest_aligned(self.decode(Y, extras)[0])
+        r = Rotation.from_matrix(cartesian_rotation(R, self.encoding)).as_rotvec()
+        r = _branch_nearest(r, Y[:, 3:6])
         p = np.zeros((len(Y), 3))
         p[:, 2] = -depth
         return np.concatenate([p, r], axis=1)
 
 
-REPRESENTATIONS = {"geometric": Geometric, "cartesian": Cartesian}
+def representation(name: str, encoding: str | None = None) -> Geometric | Cartesian:
+    """The representation called ``name``; ``encoding`` is the Cartesian rotation encoding."""
+    if name == "geometric":
+        return Geometric()
+    if name == "cartesian":
+        return Cartesian(encoding or "relative")
+    raise ValueError(f"representation: expected one of {NAMES}, found {name!r}")
+
+
+def columns_of(name: str) -> tuple[str, ...]:
+    """The modelled feature columns of a representation."""
+    return representation(name).columns

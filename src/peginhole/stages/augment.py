@@ -1,11 +1,11 @@
-"""Stage ``augment``: the BC datasets of SPEC §4 (EXP_1, EXP_2, EXP_3), as Parquet.
+"""Stage ``augment``: one BC dataset of the ``datasets`` table, as Parquet.
 
-``exp_1.parquet`` from the geometric skill model, ``exp_2.parquet`` from the Cartesian
-one (closed-loop knowledge-action roll-outs from ``augment.n_starts`` seeded
-task-space states, plus noisy copies), ``exp_3.parquet`` naive from the
-demonstrations (state, increment at the control rate), and ``exp_1_literal.parquet``
-from the geometric model under the paper-literal reading. Columns: ``start_id, step,
-copy``, the 7 state and the 6 action columns.
+``knowledge`` labels: closed-loop knowledge-action roll-outs of the dataset's skill
+model from ``augment.n_starts`` seeded task-space states, plus noisy copies.
+``demo_target``: the demonstrations' states with the knowledge action's target rule
+(the alignment's warping paths and the model's time stages give each frame's phase
+and target). ``demo_per_frame``: the 0.1 per-frame increments at the control rate.
+Columns: ``start_id, step, copy``, the 7 state and the 6 action columns.
 """
 
 from __future__ import annotations
@@ -13,21 +13,22 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+import pandas as pd
+
 from peginhole import schemas
-from peginhole.artifacts import atomic_files, read_table, write_table
-from peginhole.bc.datasets import knowledge_dataset, naive_dataset
-from peginhole.config import Params
+from peginhole.artifacts import atomic_file, read_table, write_table
+from peginhole.bc.datasets import (
+    demo_target_dataset,
+    knowledge_dataset,
+    per_frame_dataset,
+)
+from peginhole.config import Labels, Params
 from peginhole.seeding import rng_for
-from peginhole.skill.build import build_model
 from peginhole.skill.model import SkillModel
-from peginhole.stages.align import read_features
+from peginhole.skill.tables import PATHS_FILE, read_paths
 from peginhole.task_space import peg_pose, sample_task_space
 
 log = logging.getLogger(__name__)
-
-KNOWLEDGE = {"exp_1": "geometric", "exp_2": "cartesian"}
-LITERAL = {"exp_1_literal": "geometric"}
-"""Datasets from the paper-literal reading (SPEC §4a), rebuilt from the features."""
 
 
 def control_stride(params: Params) -> int:
@@ -36,30 +37,34 @@ def control_stride(params: Params) -> int:
     return max(1, round(params.demos.rate_hz * period))
 
 
-def run_augment(params: Params, models_dir: Path, poses: Path, features_dir: Path,
-                out: Path) -> None:
-    """Write the BC datasets into folder ``out`` (EXP_1..EXP_3 and the literal EXP_1)."""
-    a = params.augment
-    R0, p0 = peg_pose(sample_task_space(rng_for(params.base.seed, "augment-starts"),
-                                        a.n_starts, params.task_space))
-    stop = -(params.parts.depth_m - params.check.depth_tolerance_m)
-    tables = {}
-    for name, rep in KNOWLEDGE.items():
-        model = SkillModel.load(models_dir / rep)
-        tables[name] = knowledge_dataset(
-            model, R0, p0, params.method, params.control, a.max_steps, stop, a.noisy_copies,
-            a.noise_pos_m, a.noise_rot_rad, rng_for(params.base.seed, "augment-noise", name))
-    literal = params.method.literal()
-    for name, rep in LITERAL.items():
-        features = read_features(features_dir / f"{rep}.parquet", rep)
-        model = build_model(features, rep, params.align, params.models, literal,
-                            params.parts.depth_m)[1]
-        tables[name] = knowledge_dataset(
-            model, R0, p0, literal, params.control, a.max_steps, stop, a.noisy_copies,
+def build_dataset(params: Params, name: str, models_dir: Path, aligned_dir: Path,
+                  poses: Path) -> pd.DataFrame:
+    """The dataset ``datasets.<name>`` from the models and alignment of its reading."""
+    d = params.datasets[name]
+    method = params.method_for(d.reading)
+    if d.labels == Labels.KNOWLEDGE:
+        a = params.augment
+        R0, p0 = peg_pose(sample_task_space(rng_for(params.base.seed, "augment-starts"),
+                                            a.n_starts, params.task_space))
+        stop = -(params.parts.depth_m - params.success.depth_tolerance_m)
+        model = SkillModel.load(models_dir / d.representation)
+        return knowledge_dataset(
+            model, R0, p0, method, params.control, a.max_steps, stop, a.noisy_copies,
             a.noise_pos_m, a.noise_rot_rad, rng_for(params.base.seed, "augment-noise", name))
     table = read_table(poses, schemas.POSES, finite=("frame", *schemas.PEG_POSE))
-    tables["exp_3"] = naive_dataset(table, control_stride(params), params.control)
-    with atomic_files(out) as tmp:
-        for name, df in tables.items():
-            write_table(df, tmp / f"{name}.parquet")
-            log.info("augment: %s: %d pairs", name, len(df))
+    if d.labels == Labels.DEMO_PER_FRAME:
+        return per_frame_dataset(table, control_stride(params), params.control)
+    model = SkillModel.load(models_dir / d.representation)
+    paths = read_paths(aligned_dir / PATHS_FILE)
+    return demo_target_dataset(table, paths, model, method, params.control,
+                               str(aligned_dir / PATHS_FILE))
+
+
+def run_augment(params: Params, name: str, models_dir: Path, aligned_dir: Path, poses: Path,
+                out: Path) -> pd.DataFrame:
+    """Write the dataset ``datasets.<name>`` to the Parquet file ``out``."""
+    df = build_dataset(params, name, models_dir, aligned_dir, poses)
+    with atomic_file(out) as tmp:
+        write_table(df, tmp)
+    log.info("augment: %s (%s labels): %d pairs", name, params.datasets[name].labels, len(df))
+    return df

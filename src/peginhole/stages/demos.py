@@ -2,14 +2,15 @@
 
 With ``demos.source: synthetic`` the synthetic demonstrator and simulated capture
 write ``demo_NNN.csv``, ``rigid_bodies.json`` and the true peg poses
-``truth.parquet``; otherwise the recorded CSVs of the named folder are validated and
-copied (no truth file).
+``truth.parquet``; otherwise the recordings of the named folder (the project's CSVs,
+C3D, OptiTrack Motive or Vicon Nexus exports: ``demos.format``, with the label map
+``demos.label_map``, docs/capture.md) are read, validated and written in the project's
+schema (no truth file).
 """
 
 from __future__ import annotations
 
 import logging
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ import pandas as pd
 
 from peginhole import schemas
 from peginhole.artifacts import atomic_dir, write_table
+from peginhole.capture.convert import demo_file_name, read_recordings
 from peginhole.config import Params
 from peginhole.demos.capture import capture_markers, hole_placement
 from peginhole.demos.demonstrator import demonstrate
@@ -24,21 +26,17 @@ from peginhole.demos.raw_io import (
     RIGID_BODIES_FILE,
     TRUTH_FILE,
     list_raw_demos,
-    read_raw_demo,
     write_raw_demo,
 )
-from peginhole.demos.rigid_bodies import (
-    RigidBody,
-    read_rigid_bodies,
-    square_layout,
-    write_rigid_bodies,
-)
+from peginhole.demos.rigid_bodies import RigidBody, square_layout, write_rigid_bodies
 from peginhole.errors import InputError
 from peginhole.maths import se3
 from peginhole.seeding import rng_for
 from peginhole.task_space import sample_task_space
 
 log = logging.getLogger(__name__)
+
+MIN_DEMOS = 2
 
 
 def default_bodies(params: Params) -> dict[str, RigidBody]:
@@ -82,21 +80,21 @@ def synthesise(params: Params, out: Path) -> int:
     return frames
 
 
-def copy_recordings(source: Path, out: Path) -> int:
-    """Validate the recorded CSVs of ``source`` and copy them into ``out``."""
-    if not source.is_dir():
-        raise InputError(source, "demos.source", "'synthetic' or an existing folder of CSVs",
-                         "no such folder")
-    bodies = read_rigid_bodies(source / RIGID_BODIES_FILE)
-    files = list_raw_demos(source)
-    if len(files) < 2:
-        raise InputError(source, "files", "at least 2 demonstrations", str(len(files)))
-    frames = 0
-    for f in files:
-        frames += len(read_raw_demo(f, bodies).time)
-        shutil.copy2(f, out / f.name)
-    shutil.copy2(source / RIGID_BODIES_FILE, out / RIGID_BODIES_FILE)
-    return frames
+def convert_recordings(params: Params, out: Path) -> int:
+    """Read the recordings of ``demos.source`` and write them in the raw schema into ``out``.
+
+    Returns the number of frames written.
+    """
+    d = params.demos
+    label_map = Path(d.label_map) if d.label_map else None
+    bodies, demos = read_recordings(Path(d.source), d.format.value, label_map)
+    if len(demos) < MIN_DEMOS:
+        raise InputError(d.source, "files", f"at least {MIN_DEMOS} demonstrations",
+                         str(len(demos)))
+    write_rigid_bodies(out / RIGID_BODIES_FILE, bodies)
+    for demo in demos:
+        write_raw_demo(out / demo_file_name(demo.name), demo.time, demo.markers, bodies)
+    return sum(len(demo.time) for demo in demos)
 
 
 def run_demos(params: Params, out: Path) -> None:
@@ -105,6 +103,6 @@ def run_demos(params: Params, out: Path) -> None:
         if params.demos.synthetic:
             frames = synthesise(params, tmp)
         else:
-            frames = copy_recordings(Path(params.demos.source), tmp)
+            frames = convert_recordings(params, tmp)
     log.info("demos: wrote %d demonstrations, %d frames, to %s",
              len(list_raw_demos(out)), frames, out)

@@ -1,11 +1,10 @@
-"""Stage ``evaluate``: PyBullet roll-outs of one experiment (expanded in dvc.yaml).
+"""Stage ``evaluate``: PyBullet roll-outs of one experiment of the ``experiments`` table.
 
-Controllers: ``policy`` (a trained BC policy, EXP_1..EXP_3, Gen_1, Gen_2) or
-``knowledge`` (the ProMP-only controllers EXP_4, EXP_5: the knowledge action at every
-step, with stage history). Every experiment runs on the same ``eval.n_episodes``
-seeded initial states. Writes ``episodes.parquet`` and ``trajectories.parquet`` and a
-metrics JSON: success rate with its 95 % Wilson interval, mean steps to success,
-failure reasons counted.
+Every experiment runs on the same ``eval.n_episodes`` seeded initial states (and the
+same per-episode seeds, so a cell's random errors are the same too), under each of
+its control modes; a policy experiment runs every trained seed. Writes, per control
+mode, ``<out>/<mode>/episodes.parquet`` and ``trajectories.parquet`` (with a ``seed``
+column) and ``<metrics>/<mode>.json`` (:func:`peginhole.reporting.metrics.summarise`).
 """
 
 from __future__ import annotations
@@ -17,74 +16,48 @@ from typing import Any
 
 import pandas as pd
 
-from peginhole.artifacts import atomic_file
-from peginhole.bc.policy import PolicyController
-from peginhole.config import Params
-from peginhole.control.knowledge_controller import KnowledgeController
-from peginhole.errors import ParamsError
-from peginhole.reporting.stats import wilson_interval
+from peginhole.artifacts import atomic_dir
+from peginhole.config import Controller, Params
+from peginhole.control.factory import experiment_controllers
+from peginhole.reporting.metrics import summarise
 from peginhole.sim.runner import evaluate, evaluation_states, write_results
-from peginhole.skill.build import build_model
-from peginhole.skill.model import SkillModel
-from peginhole.stages.align import read_features
-from peginhole.stages.check import reading as method_for
+from peginhole.sim.setup import env_kwargs
 
 log = logging.getLogger(__name__)
 
-CONTROLLERS = ("policy", "knowledge")
+
+def rollouts(params: Params, controllers: list[tuple[int, Any]], states, kwargs: dict[str, Any],
+             trajectories: bool = True) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """Episodes (and trajectories) of every ``(seed, controller)`` on ``states``."""
+    episodes, traj = [], []
+    for seed, controller in controllers:
+        ep, tr = evaluate(controller, states, kwargs, workers=params.eval.workers or None,
+                          trajectories=trajectories, seed=params.base.seed,
+                          executor=params.eval.executor.value,
+                          scheduler=params.eval.scheduler)
+        episodes.append(ep.assign(seed=seed))
+        if tr is not None:
+            traj.append(tr.assign(seed=seed))
+    return (pd.concat(episodes, ignore_index=True),
+            pd.concat(traj, ignore_index=True) if traj else None)
 
 
-def make_controller(params: Params, kind: str, source: Path, representation: str,
-                    reading: str) -> Any:
-    """The controller of an experiment.
-
-    ``policy``: ``source`` is the policy folder or its ``weights.pt``. ``knowledge``:
-    ``source`` is the saved model (``models/<rep>.npz``) for the default reading, or
-    the feature table to rebuild the model from under the literal reading.
-    """
-    method = method_for(params, reading)
-    if kind == "policy":
-        folder = source.parent if source.suffix == ".pt" else source
-        return PolicyController(folder, params.control)
-    if kind != "knowledge":
-        raise ParamsError("--controller", "value", f"one of {CONTROLLERS}", repr(kind))
-    if reading == "default":
-        model = SkillModel.load(source.with_suffix(""))
-    else:
-        table = read_features(source, representation)
-        model = build_model(table, representation, params.align, params.models, method,
-                            params.parts.depth_m)[1]
-    return KnowledgeController(model, method, params.control)
-
-
-def summarise(name: str, episodes: pd.DataFrame, diameter: float) -> dict[str, Any]:
-    """The metrics of one experiment."""
-    n, k = len(episodes), int(episodes["success"].sum())
-    low, high = wilson_interval(k, n)
-    ok = episodes[episodes["success"]]
-    reasons = episodes["failure_reason"].fillna("none")
-    return {"experiment": name, "peg_diameter_m": diameter, "n_episodes": n, "successes": k,
-            "success_rate": k / n if n else 0.0, "wilson_low": low, "wilson_high": high,
-            "mean_steps_to_success": float(ok["steps"].mean()) if len(ok) else None,
-            "failure_reasons": {r: int(c) for r, c in reasons[reasons != "none"]
-                                .value_counts().items()}}
-
-
-def run_evaluate(params: Params, name: str, kind: str, source: Path, representation: str,
-                 diameter: float, reading: str, out: Path, metrics: Path) -> dict[str, Any]:
-    """Evaluate one experiment and write its results and metrics."""
-    controller = make_controller(params, kind, source, representation, reading)
+def run_evaluate(params: Params, key: str, out: Path, metrics: Path, models: Path | None = None,
+                 policies: Path | None = None) -> dict[str, dict[str, Any]]:
+    """Evaluate experiment ``key``; write its results into ``out`` and metrics into ``metrics``."""
+    e = params.experiments.get(key)
+    controllers = experiment_controllers(params, e, models, policies)
     states = evaluation_states(params.base.seed, params.eval.n_episodes, params.task_space)
-    env_kwargs = {"peg_diameter": diameter, "clearance": params.parts.clearance_m,
-                  "depth": params.parts.depth_m, "peg_length": params.parts.peg_length_m,
-                  "sim": params.sim, "control": params.control}
-    episodes, traj = evaluate(controller, states, env_kwargs, workers=params.eval.workers or None,
-                              trajectories=True)
-    summary = summarise(name, episodes, diameter)
-    write_results(out, episodes, traj)
-    with atomic_file(metrics) as tmp:
-        tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    log.info("evaluate: %s: %.1f%% success [%.1f, %.1f] of %d", name,
-             100 * summary["success_rate"], 100 * summary["wilson_low"],
-             100 * summary["wilson_high"], summary["n_episodes"])
-    return summary
+    summaries = {}
+    with atomic_dir(out) as tmp_out, atomic_dir(metrics) as tmp_metrics:
+        for mode in e.control_modes:
+            episodes, traj = rollouts(params, controllers, states,
+                                      env_kwargs(params, e.peg_diameter_m, mode))
+            summary = summarise(key, e, mode.value, episodes, e.controller == Controller.POLICY)
+            write_results(tmp_out / mode.value, episodes, traj)
+            (tmp_metrics / f"{mode.value}.json").write_text(json.dumps(summary, indent=2) + "\n")
+            summaries[mode.value] = summary
+            log.info("evaluate: %s, %s: %.1f%% success [%.1f, %.1f] of %d (%d seeds)", key,
+                     mode, 100 * summary["success_rate"], 100 * summary["wilson_low"],
+                     100 * summary["wilson_high"], summary["n_episodes"], summary["n_seeds"])
+    return summaries

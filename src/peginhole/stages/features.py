@@ -2,7 +2,8 @@
 
 Reads ``poses.parquet`` and writes ``geometric.parquet`` (from the hole in the peg
 frame, Eqs. 1-8) and ``cartesian.parquet`` (the peg in the hole frame as position and
-rotation vector, unwrapped along each demonstration).
+rotation vector, unwrapped along each demonstration; ``features.cartesian_rotation``
+chooses the rotation encoding).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import pandas as pd
 
 from peginhole import schemas
 from peginhole.artifacts import atomic_files, read_table, write_table
+from peginhole.config import Params
 from peginhole.errors import InputError
 from peginhole.maths import se3
 from peginhole.maths.features import (
@@ -47,8 +49,12 @@ def _check_units(df: pd.DataFrame, source: Path) -> None:
                          f"values up to {reach:.4g} (millimetres?)")
 
 
-def features_from_poses(poses: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Geometric and Cartesian feature tables from a ``poses.parquet`` table."""
+def features_from_poses(poses: pd.DataFrame, encoding: str = "relative"
+                        ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Geometric and Cartesian feature tables from a ``poses.parquet`` table.
+
+    ``encoding``: the rotation encoding of the Cartesian features (relative or absolute).
+    """
     geo, cart = [], []
     for name, d in poses.groupby("demo", sort=True):
         d = d.sort_values("frame")
@@ -58,13 +64,14 @@ def features_from_poses(poses: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame
         g = geometric_features(R_rel, p_rel).as_array()
         geo.append(pd.concat([keys, pd.DataFrame(g, columns=GEOMETRIC_COLUMNS)], axis=1))
         R_peg = se3.quat_to_matrix(d[list(schemas.PEG_POSE[3:])].to_numpy(dtype=float))
-        c = cartesian_features(R_peg, d[list(schemas.PEG_POSE[:3])].to_numpy(dtype=float))
+        c = cartesian_features(R_peg, d[list(schemas.PEG_POSE[:3])].to_numpy(dtype=float),
+                               encoding)
         cart.append(pd.concat([keys, pd.DataFrame(c, columns=CARTESIAN_COLUMNS)], axis=1))
         log.debug("features: %s, %d frames", name, len(d))
     return pd.concat(geo, ignore_index=True), pd.concat(cart, ignore_index=True)
 
 
-def run_features(poses_path: Path, out: Path) -> None:
+def run_features(params: Params, poses_path: Path, out: Path) -> None:
     """Read ``poses_path``, validate it, write both feature tables into folder ``out``."""
     poses = read_table(poses_path, schemas.POSES,
                        finite=("frame", "time", *schemas.PEG_POSE, *schemas.REL_POSE))
@@ -76,7 +83,7 @@ def run_features(poses_path: Path, out: Path) -> None:
         if np.any(np.diff(t) <= 0):
             raise InputError(poses_path, f"column 'time', demo {name!r}",
                              "timestamps increasing with the frame", "a decrease or repeat")
-    geo, cart = features_from_poses(poses)
+    geo, cart = features_from_poses(poses, params.features.cartesian_rotation.value)
     with atomic_files(out) as tmp:
         write_table(geo, tmp / GEOMETRIC_FILE)
         write_table(cart, tmp / CARTESIAN_FILE)

@@ -1,0 +1,63 @@
+"""dvc.yaml's deps cover every project module each stage's command imports.
+
+The imports are derived from the source (``tests/stage_imports.py``: module level and
+inside functions, transitively), so a stage cannot silently miss the code that made
+its outputs. The negative case removes a dep and must be reported.
+"""
+
+from __future__ import annotations
+
+import pytest
+from dvc.repo import Repo
+
+from conftest import REPO
+from stage_imports import command_modules, missing_deps, stage_command
+
+SRC = REPO / "src"
+
+
+@pytest.fixture(scope="module")
+def stages() -> dict[str, tuple[str, list[str]]]:
+    """``{stage name: (cmd, [dep paths])}`` of dvc.yaml, foreach expanded by DVC itself."""
+    with Repo(str(REPO)) as repo:
+        return {s.addressing.split(":")[-1]: (s.cmd, [str(d.def_path) for d in s.deps])
+                for s in repo.index.stages}
+
+
+def test_every_stage_runs_a_peginhole_command(stages):
+    assert len(stages) >= 20
+    for name, (cmd, _) in stages.items():
+        assert cmd.startswith("PYTHONPATH=src python -m peginhole"), name
+        command_modules(SRC, stage_command(cmd))  # a command of the CLI
+
+
+def test_deps_cover_every_imported_module(stages):
+    problems = {name: missing for name, (cmd, deps) in stages.items()
+                if (missing := missing_deps(SRC, REPO, cmd, deps))}
+    assert problems == {}
+
+
+def test_a_removed_dep_is_reported(stages):
+    cmd, deps = stages["transforms"]
+    assert "src/peginhole/maths" in deps
+    missing = missing_deps(SRC, REPO, cmd, [d for d in deps if d != "src/peginhole/maths"])
+    assert "src/peginhole/maths/rigid_fit.py" in missing
+    assert "src/peginhole/maths/se3.py" in missing
+    cmd, deps = stages["evaluate_skill@exp_4"]
+    missing = missing_deps(SRC, REPO, cmd, [d for d in deps if d != "src/peginhole/skill"])
+    assert "src/peginhole/skill/knowledge.py" in missing  # a lazy import of control/factory
+
+
+def test_lazy_imports_inside_functions_count(tmp_path):
+    pkg = tmp_path / "src" / "peginhole"
+    (pkg / "stages").mkdir(parents=True)
+    for f in ("__init__.py", "__main__.py", "stages/__init__.py", "lazy.py", "eager.py"):
+        (pkg / f).write_text("")
+    (pkg / "cli.py").write_text(
+        "import typer\napp = typer.Typer()\n\n@app.command()\ndef one():\n"
+        "    from peginhole.stages import thing\n\n@app.command()\ndef two():\n"
+        "    import peginhole.eager\n")
+    (pkg / "stages" / "thing.py").write_text("def f():\n    from peginhole import lazy\n")
+    found = command_modules(tmp_path / "src", "one")
+    assert {"peginhole.stages.thing", "peginhole.lazy"} <= found
+    assert "peginhole.eager" not in found  # another command's import
