@@ -426,10 +426,66 @@ stages:
         - reports/eval/${key}:
             cache: false
 
+  robustness:
+    cmd: >-
+      PYTHONPATH=src python -m peginhole --params params.yaml robustness
+      --models models --policies models/policies --out data/robustness
+      --metrics reports/robustness.json --figure reports/figures/robustness.png
+    deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/cli.py
+      - src/peginhole/config.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/schemas.py
+      - src/peginhole/seeding.py
+      - src/peginhole/task_space.py
+      - src/peginhole/reproducibility.py
+      - src/peginhole/stages/__init__.py
+      - src/peginhole/stages/robustness.py
+      - src/peginhole/reporting
+      - src/peginhole/bc/__init__.py
+      - src/peginhole/bc/policy.py
+      - src/peginhole/bc/export.py
+      - src/peginhole/control
+      - src/peginhole/skill
+      - src/peginhole/maths
+      - src/peginhole/sim
+      # the artefacts of robustness.controllers (tests/test_dvc_deps.py checks them)
+      - models/default
+      - models/policies/exp_1
+      - models/policies/exp_3
+    params:
+      - base.seed
+      - task_space
+      - parts
+      - success
+      - sim
+      - cell
+      - control
+      - train.seeds
+      - robustness
+      # the entries of robustness.controllers (tests/test_dvc_deps.py checks them)
+      - experiments.policy.exp_1
+      - experiments.policy.exp_3
+      - experiments.skill.exp_4
+      - experiments.reference.scripted
+    outs:
+      - data/robustness
+    metrics:
+      - reports/robustness.json:
+          cache: false
+    plots:
+      - reports/figures/robustness.png:
+          cache: false
+
   report:
     cmd: >-
       PYTHONPATH=src python -m peginhole --params params.yaml report
       --evaluations data/eval --metrics reports/eval --figures reports/figures/models --out reports
+      --robustness reports/robustness.json --robustness-figure reports/figures/robustness.png
     deps:
       - src/peginhole/__init__.py
       - src/peginhole/__main__.py
@@ -447,6 +503,8 @@ stages:
       - reports/figures/models
       - reports/train
       - reports/check
+      - reports/robustness.json
+      - reports/figures/robustness.png
     params:
       - base.seed
       - experiments

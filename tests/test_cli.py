@@ -23,7 +23,8 @@ STAGES = {
     "augment": ["dataset", "--models", "--aligned", "--poses", "--out"],
     "train": ["--data", "--out", "--metrics", "--curves"],
     "evaluate": ["experiment", "--out", "--metrics", "--models", "--policies"],
-    "report": ["--evaluations", "--metrics", "--figures", "--out"],
+    "report": ["--evaluations", "--metrics", "--figures", "--out", "--robustness"],
+    "robustness": ["--models", "--policies", "--out", "--metrics", "--figure"],
 }
 TOOLS = {
     "import-capture": ["files", "--map", "--bodies", "--out", "--format"],

@@ -61,3 +61,26 @@ def test_lazy_imports_inside_functions_count(tmp_path):
     found = command_modules(tmp_path / "src", "one")
     assert {"peginhole.stages.thing", "peginhole.lazy"} <= found
     assert "peginhole.eager" not in found  # another command's import
+
+
+def test_robustness_deps_follow_its_controllers(stages):
+    """The robustness stage names its controllers' artefacts and table entries in dvc.yaml;
+    they must be exactly those of ``robustness.controllers``."""
+    import yaml
+
+    from peginhole.config import load_params
+
+    params = load_params(REPO / "params.yaml")
+    want_deps, want_params = set(), set()
+    for key in params.robustness.controllers:
+        e = params.experiments.get(key)
+        want_params.add(f"experiments.{params.experiments.group_of(key)}.{key}")
+        if e.dataset:
+            want_deps.add(f"models/policies/{e.dataset}")
+        elif e.reading:
+            want_deps.add(f"models/{e.reading}")
+    stage = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]["robustness"]
+    artefacts = {d for d in stage["deps"] if d.startswith("models/")}
+    entries = {p for p in stage["params"] if isinstance(p, str) and p.startswith("experiments.")}
+    assert artefacts == want_deps
+    assert entries == want_params

@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from peginhole.config import (
-    ControlMode,
     Controller,
+    ControlMode,
     Params,
     load_params,
     params_from_dict,

@@ -310,16 +310,43 @@ def evaluate(
 
 @app.command()
 @_stage
+def robustness(
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the models, "
+                                             "<reading>/ each (skill controllers).",
+                                             show_default=False)],
+    policies: Annotated[Path, _path("Folder of the policies, <dataset>/ each.")],
+    out: Annotated[Path, _path("Folder for episodes.parquet.")],
+    metrics: Annotated[Path, _path("robustness.json to write.")],
+    figure: Annotated[Path, _path("The curves' PNG to write.")],
+) -> None:
+    """Stage robustness: success of robustness.controllers with each factor varied alone.
+
+    Hole-pose lateral and tilt errors, state noise, clearance, friction and peg
+    diameter (robustness.*), from the nominal cell, under sim.controller, on
+    robustness.n_episodes seeded states a point (the same for every controller).
+    """
+    from peginhole.stages.robustness import run_robustness
+
+    run_robustness(params(), models_dir, policies, out, metrics, figure)
+
+
+@app.command()
+@_stage
 def report(
     evaluations: Annotated[Path, _path("Folder of the evaluation results (data/eval).")],
     metrics: Annotated[Path, _path("Folder of the evaluation metrics (reports/eval).")],
-    figures: Annotated[Path, _path("Folder of the model figures (reports/figures).")],
+    figures: Annotated[Path, _path("Folder of the model figures, <reading>/ each.")],
     out: Annotated[Path, _path("Report folder.")],
+    robustness_metrics: Annotated[Path | None, typer.Option(
+        "--robustness", help="robustness.json of the robustness stage.",
+        show_default=False)] = None,
+    robustness_figure: Annotated[Path | None, _path("The robustness curves' PNG.")] = None,
 ) -> None:
     """Stage report: report.md and report.html: tables per control mode, paired tests, figures."""
     from peginhole.stages.report import run_report
 
-    run_report(params(), evaluations, metrics, figures, out)
+    run_report(params(), evaluations, metrics, figures, out, robustness_metrics,
+               robustness_figure)
 
 
 @app.command("import-capture")

@@ -82,3 +82,41 @@ def plot_training(curves: dict[str, list[pd.DataFrame]], path: Path) -> None:
     fig.suptitle("training curves (validation, solid; training, dotted)")
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+FACTOR_AXES = {"hole_lateral_error": ("hole pose lateral error [mm]", 1e3),
+               "hole_tilt_error": ("hole pose tilt error [deg]", 180 / np.pi),
+               "state_noise": ("state noise, position std [mm]", 1e3),
+               "clearance": ("diametral clearance [mm]", 1e3),
+               "friction": ("friction coefficient", 1.0),
+               "peg_diameter": ("peg diameter [mm]", 1e3)}
+
+
+def plot_robustness(result: dict[str, dict[str, list[dict]]], mode: str, path: Path) -> None:
+    """Success over each factor's levels: one panel a factor, one line a controller,
+    shaded 95% Wilson bands (``result`` as in ``reports/robustness.json``)."""
+    factors = list(next(iter(result.values())))
+    cols = 3
+    rows = int(np.ceil(len(factors) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.0 * rows), squeeze=False,
+                             constrained_layout=True, sharey=True)
+    for ax, factor in zip(axes.ravel(), factors, strict=False):
+        name, scale = FACTOR_AXES.get(factor, (factor, 1.0))
+        for j, (controller, curves) in enumerate(result.items()):
+            pts = curves[factor]
+            x = scale * np.array([p["level"] for p in pts])
+            y = 100 * np.array([p["success_rate"] for p in pts])
+            lo = 100 * np.array([p["wilson_low"] for p in pts])
+            hi = 100 * np.array([p["wilson_high"] for p in pts])
+            ax.plot(x, y, marker="o", ms=3, color=f"C{j}", label=controller.upper())
+            ax.fill_between(x, lo, hi, color=f"C{j}", alpha=0.15, lw=0)
+        ax.set_xlabel(name)
+        ax.set_ylim(-2, 102)
+    for ax in axes.ravel()[len(factors):]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("success [%]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"robustness: each factor varied alone from the nominal cell ({mode} control)")
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)

@@ -246,3 +246,32 @@ def html_page(markdown_text: str) -> str:
     return ("<!doctype html><html><head><meta charset='utf-8'><title>Peg-in-hole report"
             "</title><style>table{border-collapse:collapse}td,th{border:1px solid #999;"
             "padding:3px 8px}</style></head><body>" + "\n".join(body) + "</body></html>\n")
+
+
+FACTOR_UNITS = {"hole_lateral_error": ("mm", 1e3), "hole_tilt_error": ("deg", 180 / np.pi),
+                "state_noise": ("mm", 1e3), "clearance": ("mm", 1e3), "friction": ("", 1.0),
+                "peg_diameter": ("mm", 1e3)}
+
+
+def robustness_section(result: dict[str, dict[str, list[dict[str, Any]]]], mode: str,
+                       figure: str) -> list[str]:
+    """Markdown of the robustness study: one table a factor, one column a controller."""
+    out = ["## Robustness", "",
+           f"Success ({mode} control) with each factor varied alone from the nominal cell, "
+           "the same seeded states for every controller at a point; policy experiments pool "
+           "their seeds. 95% Wilson intervals in brackets.", "", f"![robustness]({figure})", ""]
+    controllers = list(result)
+    for factor in next(iter(result.values())):
+        unit, scale = FACTOR_UNITS.get(factor, ("", 1.0))
+        header = [f"{factor.replace('_', ' ')}" + (f" [{unit}]" if unit else "")]
+        header += [c.upper() for c in controllers]
+        rows = []
+        for i, point in enumerate(result[controllers[0]][factor]):
+            row = [f"{scale * point['level']:g}"]
+            for c in controllers:
+                p = result[c][factor][i]
+                row.append(f"{_pct(p['success_rate'])} [{_pct(p['wilson_low'])}, "
+                           f"{_pct(p['wilson_high'])}] (n {p['n']})")
+            rows.append(row)
+        out += [*markdown_table(header, rows), ""]
+    return out

@@ -16,7 +16,14 @@ from peginhole.artifacts import atomic_dir, atomic_file, read_table
 from peginhole.config import Params
 from peginhole.errors import InputError
 from peginhole.reporting.plots import plot_rollouts, plot_success, plot_training
-from peginhole.reporting.report import Result, comparisons, html_page, label, markdown
+from peginhole.reporting.report import (
+    Result,
+    comparisons,
+    html_page,
+    label,
+    markdown,
+    robustness_section,
+)
 from peginhole.seeding import rng_for
 
 log = logging.getLogger(__name__)
@@ -50,7 +57,8 @@ def _curves(train_dir: Path) -> dict[str, list[pd.DataFrame]]:
 
 
 def run_report(params: Params, eval_dir: Path, metrics_dir: Path, figures_dir: Path,
-               out: Path) -> None:
+               out: Path, robustness: Path | None = None,
+               robustness_figure: Path | None = None) -> None:
     """Build the report into the folder ``out`` (its figures into ``out/figures/evaluation``)."""
     by_mode = load_results(params, eval_dir, metrics_dir)
     comps = {mode: comparisons(results) for mode, results in by_mode.items()}
@@ -79,7 +87,15 @@ def run_report(params: Params, eval_dir: Path, metrics_dir: Path, figures_dir: P
         plot_training(_curves(out / "train"), tmp / FIGURES[3])
     figures = [os.path.relpath(fig_dir / f, out) for f in FIGURES]
     figures += sorted(os.path.relpath(f, out) for f in figures_dir.glob("*/*.png"))
-    text = markdown(by_mode, comps, main_keys, figures, [])
+    extra = []
+    if robustness is not None:
+        if not robustness.exists():
+            raise InputError(robustness, "file", "the robustness metrics (run the robustness "
+                             "stage)", "no such file")
+        figure = os.path.relpath(robustness_figure, out) if robustness_figure else ""
+        extra = robustness_section(json.loads(robustness.read_text()),
+                                   params.sim.controller.value, figure)
+    text = markdown(by_mode, comps, main_keys, figures, extra)
     for name, content in (("report.md", text), ("report.html", html_page(text))):
         with atomic_file(out / name) as tmp:
             tmp.write_text(content)
