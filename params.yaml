@@ -157,6 +157,7 @@ train:                      # BC MLP (6 x 100, the paper); reproducible on the C
   hidden_layers: 6
   hidden_units: 100
   learning_rate: 0.001
+  cosine_decay: true        # learning rate decayed to 0 along a cosine over the steps
   batch_size: 512
   gradient_steps: 6000      # the same for every dataset
   eval_every: 200           # validation loss every this many steps; the best is kept

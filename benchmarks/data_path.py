@@ -74,12 +74,12 @@ def main() -> None:
         run_transforms(params, tmp / "raw", tmp / "poses")
         times["transforms"] = time.perf_counter() - start
         start = time.perf_counter()
-        run_features(tmp / "poses" / "poses.parquet", tmp / "features")
+        run_features(params, tmp / "poses" / "poses.parquet", tmp / "features")
         times["features"] = time.perf_counter() - start
         unsmoothed = dataclasses.replace(params, transforms=dataclasses.replace(
             params.transforms, smoothing_window_s=0.0))
         run_transforms(unsmoothed, tmp / "raw", tmp / "poses_raw")
-        run_features(tmp / "poses_raw" / "poses.parquet", tmp / "features_raw")
+        run_features(params, tmp / "poses_raw" / "poses.parquet", tmp / "features_raw")
 
         frames = len(pd.read_parquet(tmp / "poses" / "poses.parquet"))
         print(f"data path on {params.demos.n_demos} demonstrations, {frames} frames "

@@ -40,7 +40,7 @@ def bench_knowledge(params, loop_states: int) -> None:
         tmp = Path(tmp_name)
         run_demos(params, tmp / "raw")
         run_transforms(params, tmp / "raw", tmp / "poses")
-        run_features(tmp / "poses" / "poses.parquet", tmp / "features")
+        run_features(params, tmp / "poses" / "poses.parquet", tmp / "features")
         for rep in ("geometric", "cartesian"):
             table = pd.read_parquet(tmp / "features" / f"{rep}.parquet")
             _, model = build_model(table, rep, params.align, params.models, params.method,

@@ -543,6 +543,7 @@ class TrainParams(Section):
     hidden_layers: int = param(6, _count(1), "an integer >= 1")
     hidden_units: int = param(100, _count(1), "an integer >= 1")
     learning_rate: float = param(1e-3, lambda v: 0 < v < 1, "a learning rate in (0, 1)")
+    cosine_decay: bool = True
     batch_size: int = param(512, _count(1), "an integer >= 1")
     gradient_steps: int = param(6000, _count(1), "an integer >= 1")
     eval_every: int = param(200, lambda v, s: 1 <= v <= s.gradient_steps,

@@ -31,8 +31,8 @@ Warnings silenced, only during an export: torch's own ``FutureWarning`` that
 ``isinstance(treespec, LeafSpec)`` is deprecated (raised by torch's own export code
 while it decomposes the graph for ONNX, not by ours), and the ONNX exporter's log
 lines that ``torchvision`` is not installed (it skips registering torchvision's
-operators, which a policy does not use), and the graph optimiser's INFO lines about
-merged duplicate initialisers.
+operators, which a policy does not use), and the graph optimiser's INFO lines (merged
+initialisers, skipped constant folding).
 """
 
 from __future__ import annotations
@@ -115,9 +115,10 @@ def _expected_export_noise() -> Iterator[None]:
     registration = logging.getLogger("torch.onnx._internal.exporter._registration")
     drop = _DropLogLines("torchvision is not installed")
     registration.addFilter(drop)
-    passes = logging.getLogger("onnx_ir.passes")  # INFO lines of the graph optimiser
-    level = passes.level
-    passes.setLevel(max(level, logging.WARNING))
+    quiet = [logging.getLogger(n) for n in ("onnx_ir", "onnxscript")]  # optimiser INFO lines
+    levels = [q.level for q in quiet]
+    for q in quiet:
+        q.setLevel(max(q.level, logging.WARNING))
     try:
         with warnings.catch_warnings():
             warnings.filterwarnings(
@@ -126,7 +127,8 @@ def _expected_export_noise() -> Iterator[None]:
             yield
     finally:
         registration.removeFilter(drop)
-        passes.setLevel(level)
+        for q, level in zip(quiet, levels, strict=True):
+            q.setLevel(level)
 
 
 def export_onnx(module: nn.Module, path: Path, opset: int | None = None) -> None:

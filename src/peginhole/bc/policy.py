@@ -81,7 +81,8 @@ def train_policy(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed
     """Fit a :class:`Policy` to ``states (N, 7)`` and ``actions (N, 6)``.
 
     ``cfg.gradient_steps`` Adam steps on mini-batches of ``cfg.batch_size`` drawn
-    without replacement, epoch after epoch; the validation loss is measured every
+    without replacement, epoch after epoch, the learning rate decayed to zero along a
+    cosine with ``cfg.cosine_decay``; the validation loss is measured every
     ``cfg.eval_every`` steps. The validation split, the initialisation and the batch
     order all come from generators seeded with ``seed``; one thread, deterministic
     algorithms. Returns the policy at the best validation loss and the curve
@@ -106,6 +107,8 @@ def train_policy(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed
                         ("y_std", y_std)):
         getattr(policy, name).copy_(torch.tensor(value, dtype=torch.float64))
     opt = torch.optim.Adam(policy.net.parameters(), lr=cfg.learning_rate)
+    schedule = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.gradient_steps)
+                if cfg.cosine_decay else None)
     gen = torch.Generator().manual_seed(seed)
     tr_t, val_t = torch.tensor(tr), torch.tensor(val)
     batch = min(cfg.batch_size, len(tr_t))
@@ -121,6 +124,8 @@ def train_policy(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed
         opt.zero_grad()
         loss.backward()
         opt.step()
+        if schedule is not None:
+            schedule.step()
         total, seen = total + float(loss.detach()) * len(b), seen + len(b)
         if step % cfg.eval_every == 0 or step == cfg.gradient_steps:
             policy.eval()
