@@ -233,7 +233,6 @@ stages:
         - control
         - success.depth_tolerance_m
         - parts.depth_m
-        - demos.rate_hz
         - sim.substeps
         - sim.time_step_s
         - datasets.${key}

@@ -8,7 +8,7 @@ in a temporary folder and prints:
   without smoothing and with the configured SE(3) smoothing (RMS, 95th percentile,
   max);
 * the bias the noise leaves in the magnitudes x and beta at the end of the
-  demonstrations (SPEC §4a), raw and smoothed;
+  demonstrations (docs/method.md), raw and smoothed;
 * the forward -> inverse round-trip error of the geometric map on 10,000 random poses.
 
 Usage: ``python benchmarks/data_path.py [--params params.yaml]``

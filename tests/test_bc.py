@@ -31,7 +31,7 @@ from peginhole.maths import se3
 from peginhole.skill.model import SkillModel
 from peginhole.skill.representations import nearest_aligned
 from peginhole.stages.align import run_align
-from peginhole.stages.augment import control_stride, run_augment
+from peginhole.stages.augment import run_augment
 from peginhole.stages.features import run_features
 from peginhole.stages.models import run_models
 from peginhole.stages.train import run_train
@@ -115,9 +115,9 @@ def test_demo_target_labels_follow_the_target_rule(bc_dir, params):
 
 def test_per_frame_pairs_are_the_demonstrations_increments(bc_dir, params):
     poses = pd.read_parquet(bc_dir / "poses" / "poses.parquet")
-    k = control_stride(params)
-    assert k == round(params.demos.rate_hz * params.sim.substeps * params.sim.time_step_s)
-    naive = per_frame_dataset(poses, k, params.control)
+    period = params.sim.substeps * params.sim.time_step_s
+    k = round(params.demos.rate_hz * period)  # the synthetic capture runs at demos.rate_hz
+    naive = per_frame_dataset(poses, period, params.control)
     d = poses[poses.demo == "demo_000"].sort_values("frame")
     R = se3.quat_to_matrix(d[list(schemas.PEG_POSE[3:])].to_numpy())
     p = d[list(schemas.PEG_POSE[:3])].to_numpy()

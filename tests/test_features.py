@@ -1,4 +1,4 @@
-"""Geometric features (SPEC §3): forward/inverse round trip, oracles, singular sets."""
+"""Geometric features (Eqs. 2-8, docs/method.md): round trip, oracles, singular sets."""
 
 from __future__ import annotations
 

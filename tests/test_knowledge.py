@@ -1,5 +1,5 @@
 """The knowledge action: points forward on the demonstrations, batched = looped,
-and the closed-loop kinematic check of SPEC §4a on the default parameters."""
+and the closed-loop kinematic check of docs/readings.md on the default parameters."""
 
 from __future__ import annotations
 
@@ -101,7 +101,7 @@ def test_kinematic_check_defaults_insert_cleanly(pipeline):
 
 
 def test_kinematic_check_literal_reading_is_worse(pipeline):
-    """The negative case: the paper read literally (SPEC §4a) does not insert cleanly."""
+    """The negative case: the paper read literally (docs/readings.md) does not insert cleanly."""
     result = _check(pipeline, "geometric", PARAMS.method_for("literal"))
     print("geometric, literal reading:", result.summary())
     assert result.clean.mean() < 0.5

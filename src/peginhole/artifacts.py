@@ -2,7 +2,7 @@
 
 A stage writes every output into a temporary sibling path and renames it into place
 only when the whole stage has succeeded, so a failed stage leaves no partial
-artefact behind (shared/SPEC.md §7).
+artefact behind.
 """
 
 from __future__ import annotations

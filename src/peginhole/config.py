@@ -314,7 +314,7 @@ class SuccessParams(Section):
 
 @dataclass(frozen=True)
 class TaskSpaceParams(Section):
-    """Initial states (SPEC §5): tip offset, tip height above the mouth, tilt, any spin.
+    """Initial states (docs/conventions.md): tip offset, tip height above the mouth, tilt, any spin.
 
     The offset magnitude, the height and the tilt magnitude are uniform in their
     ranges; the offset azimuth, the tilt-axis azimuth and the spin are uniform on the
@@ -385,7 +385,7 @@ class DemosParams(Section):
 
 @dataclass(frozen=True)
 class TransformsParams(Section):
-    """Rigid-body fit, gap handling and SE(3) smoothing (SPEC §4)."""
+    """Rigid-body fit, gap handling and SE(3) smoothing (docs/method.md)."""
 
     jump_threshold_m: float = param(0.003, _in(1e-9, 0.1), "a distance in (0, 0.1] m")
     jump_half_window: int = param(3, _count(1), "an integer >= 1 (frames)")
@@ -406,7 +406,7 @@ class FeaturesParams(Section):
 
 @dataclass(frozen=True)
 class MethodParams(Section):
-    """The method's switches (SPEC §4a); ``readings`` names sets of overrides of them.
+    """The method's switches (docs/readings.md); ``readings`` names sets of overrides of them.
 
     The defaults are the project's reading; the paper read literally (α everywhere,
     conditioned end point as the last target, no gain clipping, no covariance floor,
@@ -448,7 +448,7 @@ class ModelsParams(Section):
 
 @dataclass(frozen=True)
 class ControlParams(Section):
-    """Clipping of every controller's increment (SPEC §2), per control step."""
+    """Clipping of every controller's increment (docs/conventions.md), per control step."""
 
     max_step_m: float = param(0.001, lambda v: 0 < v <= 0.05, "a step in (0, 0.05] m")
     max_step_rad: float = param(0.008726646259971648, lambda v: 0 < v <= 0.5,
@@ -522,7 +522,7 @@ class CellParams(Section):
 
 @dataclass(frozen=True)
 class AugmentParams(Section):
-    """Knowledge datasets: closed-loop roll-outs of the knowledge action (SPEC §4)."""
+    """Knowledge datasets: closed-loop roll-outs of the knowledge action (docs/method.md)."""
 
     n_starts: int = param(400, _count(1), "an integer >= 1")
     max_steps: int = param(150, _count(1), "an integer >= 1")
@@ -533,7 +533,7 @@ class AugmentParams(Section):
 
 @dataclass(frozen=True)
 class TrainParams(Section):
-    """The BC MLP and its training (SPEC §4: 6 layers of 100 units).
+    """The BC MLP and its training (the paper: 6 layers of 100 units).
 
     Every dataset trains for the same ``gradient_steps``; the validation loss is
     measured every ``eval_every`` steps and the best checkpoint is kept. ``seeds``
@@ -617,7 +617,8 @@ class ExperimentParams(Section):
     """One evaluated experiment (a row of the report).
 
     ``experiment`` is the paper's name (``exp_1`` … ``exp_5``, ``gen_1``, ``gen_2``, or
-    ``scripted``); the table key adds the variant (``exp_4_trajectory``,
+    ``scripted``; an experiment of your own takes a name of its own, lower case); the
+    table key adds the variant (``exp_4_trajectory``,
     ``exp_1_literal``). ``dataset`` (policy controllers only) names the policies;
     ``representation`` and ``reading`` the skill model (null for the scripted one).
     """
@@ -733,8 +734,8 @@ class Params(Section):
             d = self.datasets[e.dataset]
             for key in ("representation", "reading"):
                 if getattr(e, key) != getattr(d, key):
-                    raise _Invalid(f"{where}.{key}", f"{getattr(d, key)!r} (the {key} of "
-                                   f"dataset {e.dataset})", getattr(e, key))
+                    raise _Invalid(f"{where}.{key}", f"{_plain(getattr(d, key))!r} (the {key} "
+                                   f"of dataset {e.dataset})", getattr(e, key))
             return
         if e.dataset is not None:
             raise _Invalid(f"{where}.dataset", "null (only policy experiments have one)",
@@ -745,9 +746,11 @@ class Params(Section):
             if e.reading not in self.readings:
                 raise _Invalid(f"{where}.reading", f"one of the readings "
                                f"{sorted(self.readings)}", e.reading)
-        elif e.representation is not None or e.reading is not None:
-            raise _Invalid(f"{where}.reading", "null representation and reading "
-                           "(the scripted controller uses no model)", e.reading)
+        else:
+            for key in ("representation", "reading"):
+                if getattr(e, key) is not None:
+                    raise _Invalid(f"{where}.{key}", "null (the scripted controller uses no "
+                                   "model)", getattr(e, key))
 
     def method_for(self, reading: str) -> MethodParams:
         """The method switches of a named reading: ``method`` with its overrides.

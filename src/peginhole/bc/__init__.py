@@ -1,1 +1,1 @@
-"""Behavioural cloning: augmented datasets and the MLP policy (SPEC §4)."""
+"""Behavioural cloning: augmented datasets and the MLP policy (docs/method.md)."""

@@ -151,15 +151,19 @@ def demo_target_dataset(poses: pd.DataFrame, paths: pd.DataFrame, model: SkillMo
     return pd.concat(parts, ignore_index=True)
 
 
-def per_frame_dataset(poses: pd.DataFrame, stride: int, control: ControlParams) -> pd.DataFrame:
-    """Demonstration states and their increments ``stride`` frames later (the 0.1 labels).
+def per_frame_dataset(poses: pd.DataFrame, period_s: float, control: ControlParams
+                      ) -> pd.DataFrame:
+    """Demonstration states and their increments one control period later (the 0.1 labels).
 
-    ``poses`` is the ``poses.parquet`` table (peg pose in H per frame); the action of a
-    frame is the increment to the pose ``stride`` frames later (one control period),
-    clipped.
+    ``poses`` is the ``poses.parquet`` table (peg pose in H per frame, with ``time``);
+    the action of a frame is the increment to the pose ``stride`` frames later, clipped,
+    with ``stride = round(period_s / dt)`` (at least 1) from each demonstration's own
+    median frame interval ``dt`` (so recordings at any capture rate are labelled alike).
     """
     parts = []
-    for k, (_, R, p) in enumerate(_demo_poses(poses)):
+    for k, (name, R, p) in enumerate(_demo_poses(poses)):
+        time = poses.loc[poses["demo"] == name].sort_values("frame")["time"].to_numpy()
+        stride = max(1, round(period_s / float(np.median(np.diff(time)))))
         if len(p) <= stride:
             continue
         a = clip_action(pose_increment(R[:-stride], p[:-stride], R[stride:], p[stride:]),

@@ -1,1 +1,1 @@
-"""Controllers and their common action convention (SPEC §2)."""
+"""Controllers and their common action convention (docs/conventions.md)."""

@@ -1,4 +1,4 @@
-"""Actions of SPEC §2: increments of the peg frame P in the hole frame H.
+"""Actions (Eq. 13, docs/conventions.md): increments of the peg frame P in the hole frame H.
 
 An action ``a = (Δp, Δr)`` moves the tip by ``Δp`` (m) and rotates the peg about its
 tip by the rotation vector ``Δr`` (rad): ``R_next = Exp(Δr) R_now``,

@@ -14,7 +14,7 @@ class KnowledgeController:
     """State ``(7,)`` → knowledge action ``(6,)``, keeping the last stage as history.
 
     ``reset()`` forgets the history at the start of an episode; the stage may not fall
-    back by more than ``method.max_back`` between steps (SPEC §4a).
+    back by more than ``method.max_back`` between steps (docs/readings.md).
     """
 
     def __init__(self, model: SkillModel, method: MethodParams, control: ControlParams):

@@ -6,7 +6,7 @@ File format (``rigid_bodies.json``, metres)::
      "bodies": {"peg":  {"markers": {"m1": [x, y, z], ...}},
                 "hole": {"markers": {"m1": [x, y, z], ...}}}}
 
-The peg's body frame is P and the hole's is H (SPEC §2). Raw CSV columns are named
+The peg's body frame is P and the hole's is H (docs/conventions.md). Raw CSV columns are named
 ``<body>_<marker>_<axis>``, e.g. ``peg_m1_x``.
 """
 

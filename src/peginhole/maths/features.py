@@ -35,7 +35,7 @@ import numpy as np
 from peginhole.maths import se3
 
 SINGULAR_EPS = 1e-12
-"""Below this, ``x`` (m) or ``sin β`` is treated as exactly singular."""
+"""Below this, ``sin β`` is treated as exactly singular (``x`` only at exactly 0)."""
 
 GEOMETRIC_COLUMNS = ("x", "z", "alpha", "beta", "phi", "theta", "handedness")
 TASK_FEATURES = ("x", "z", "alpha", "beta")
@@ -114,7 +114,7 @@ def geometric_features(R: np.ndarray, p: np.ndarray) -> GeometricFeatures:
 def inverse_geometric_features(f: GeometricFeatures) -> tuple[np.ndarray, np.ndarray]:
     """Inverse map: geometric features to the relative pose (hole in peg frame).
 
-    Implements the inverse of shared/SPEC.md §3: ``ψ = φ + π/2 + s α``,
+    The inverse of the forward map (docs/method.md): ``ψ = φ + π/2 + s α``,
     ``n'_x = [cos ψ, sin ψ, 0]``, ``d = [sin ψ, -cos ψ, 0]``,
     ``n_z = [sin β d_x, sin β d_y, -cos β]``, ``n'' = n_z × n'_x``,
     ``n_x = cos θ n'_x + sin θ n''``, ``n_y = -sin θ n'_x + cos θ n''``,

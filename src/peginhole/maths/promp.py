@@ -201,7 +201,7 @@ class ProMP:
         Without forming conditioned weights: ``m(t) + G (y - m(t*))`` with the gain
         ``G = Σ(t, t*) (Σ_y + Σ(t*, t*))^-1`` (per dimension, or a matrix when joint).
         ``gain_clip`` clips the per-dimension gain (the diagonal when joint), so that
-        repeated conditioning inside one stage cannot diverge (SPEC §4a).
+        repeated conditioning inside one stage cannot diverge (docs/readings.md).
 
         Parameters
         ----------

@@ -1,6 +1,6 @@
 """Rigid transforms, quaternions and rotation vectors, vectorised over N poses.
 
-Conventions (shared/SPEC.md §2): quaternions are ``(x, y, z, w)`` canonicalised to
+Conventions (docs/conventions.md): quaternions are ``(x, y, z, w)`` canonicalised to
 ``w >= 0``; a pose is a pair ``(R, p)`` with ``R`` of shape ``(N, 3, 3)`` and ``p`` of
 shape ``(N, 3)`` in metres, mapping body coordinates to parent coordinates:
 ``x_parent = R @ x_body + p``.

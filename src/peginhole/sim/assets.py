@@ -6,7 +6,7 @@ a ring of ``n_segments`` boxes in one link, each with its inner face tangent to 
 bore circle: a convex peg then touches flat faces exactly at ``R_h``, and wide boxes
 may overlap their neighbours without intruding into the bore (every point of a box
 lies at least ``R_h`` out along its own normal). A plate closes the bottom. (A static
-concave mesh gave few contact points and unstable tilt results; see SPEC §8.)
+concave mesh gave few contact points and unstable tilt results; docs/simulation.md.)
 
 The peg is a cylinder whose link frame is the peg frame P: origin at the centre of
 the tip face, z along the axis towards the tip, the body along ``-z``.

@@ -1,4 +1,4 @@
-"""Multi-demonstration DTW alignment (SPEC §4, Eq. 9).
+"""Multi-demonstration DTW alignment (Eq. 9; docs/method.md).
 
 Standardise the features over all frames, take the medoid demonstration by DTW
 distance as the reference, warp every demonstration onto the reference's time axis

@@ -1,4 +1,4 @@
-"""The knowledge action (Sec. 3.2 of the paper; SPEC §4), vectorised over states.
+"""The knowledge action (Sec. 3.2 of the paper; docs/method.md), vectorised over states.
 
 For each state: the stage of highest likelihood gives the via-point phase (its
 midpoint); the ProMP conditioned there on the state gives the target, its mean at a

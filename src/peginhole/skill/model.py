@@ -129,7 +129,7 @@ def fit_skill_model(aligned: AlignedSet, name: str, models: ModelsParams,
     """Fit ProMP, time stages and stage Gaussians to an aligned set.
 
     With ``method.use_alpha`` false, α (geometric only) is left out of the stage
-    segmentation, the stage likelihood and the conditioning (SPEC §4a).
+    segmentation, the stage likelihood and the conditioning (docs/readings.md).
     """
     rep = representation(name, encoding)
     D = aligned.Y.shape[2]

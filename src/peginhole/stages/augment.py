@@ -31,12 +31,6 @@ from peginhole.task_space import peg_pose, sample_task_space
 log = logging.getLogger(__name__)
 
 
-def control_stride(params: Params) -> int:
-    """Demonstration frames per control step (capture rate x control period), >= 1."""
-    period = params.sim.substeps * params.sim.time_step_s
-    return max(1, round(params.demos.rate_hz * period))
-
-
 def build_dataset(params: Params, name: str, models_dir: Path, aligned_dir: Path,
                   poses: Path) -> pd.DataFrame:
     """The dataset ``datasets.<name>`` from the models and alignment of its reading."""
@@ -53,7 +47,8 @@ def build_dataset(params: Params, name: str, models_dir: Path, aligned_dir: Path
             a.noise_pos_m, a.noise_rot_rad, rng_for(params.base.seed, "augment-noise", name))
     table = read_table(poses, schemas.POSES, finite=("frame", *schemas.PEG_POSE))
     if d.labels == Labels.DEMO_PER_FRAME:
-        return per_frame_dataset(table, control_stride(params), params.control)
+        period = params.sim.substeps * params.sim.time_step_s
+        return per_frame_dataset(table, period, params.control)
     model = SkillModel.load(models_dir / d.representation)
     paths = read_paths(aligned_dir / PATHS_FILE)
     return demo_target_dataset(table, paths, model, method, params.control,
