@@ -324,25 +324,40 @@ def _with_fixed_hole(src: Path, dst: Path, R_CH: np.ndarray, c: np.ndarray) -> N
     dst.write_text("\r\n".join(out) + "\r\n")
 
 
-def test_round_trip_from_motive_markers_to_poses(tmp_path):
-    # peg: the four reconstructed markers of the Motive 1.23 take; its layout estimated
-    # from the data in Motive's rigid-body frame, so the fitted peg pose is Motive's.
-    # hole: four fixed markers added to the take, placed with a known pose (z_H up).
-    rb = rigid_body_poses(MOTIVE_123)["ernesto_body"]
+PLACEMENTS = {
+    "take_a": (Y_UP_TO_Z_UP.T @ Rotation.from_euler("z", 30, degrees=True).as_matrix(),
+               np.array([3.70, -0.05, -2.22])),
+    "take_b": (Y_UP_TO_Z_UP.T @ Rotation.from_euler("z", -75, degrees=True).as_matrix(),
+               np.array([3.60, -0.06, -2.30])),
+}
+"""Two known placements (capture frame, y-up) of a hole block added to the real take."""
+
+
+def assemble_motive_recordings(folder: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """A folder of recordings made of real marker trajectories, in the Motive format.
+
+    peg: the four reconstructed markers of the Motive 1.23 take, its layout estimated
+    from the data in Motive's rigid-body frame (so the fitted peg pose is Motive's);
+    hole: four fixed markers added to the take at each of :data:`PLACEMENTS` (z_H up).
+    Writes ``take_a.csv``, ``take_b.csv``, ``rigid_bodies.json`` and ``label_map.yaml``;
+    returns the placements.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
     bodies = {"peg": RigidBody("peg", MARKERS, _peg_layout()),
               "hole": RigidBody("hole", MARKERS, HOLE_LAYOUT)}
-    write_rigid_bodies(tmp_path / "rigid_bodies.json", bodies)
-    placements = {
-        "take_a": (Y_UP_TO_Z_UP.T @ Rotation.from_euler("z", 30, degrees=True).as_matrix(),
-                   np.array([3.70, -0.05, -2.22])),
-        "take_b": (Y_UP_TO_Z_UP.T @ Rotation.from_euler("z", -75, degrees=True).as_matrix(),
-                   np.array([3.60, -0.06, -2.30])),
-    }
-    for name, (R_CH, c) in placements.items():
-        _with_fixed_hole(MOTIVE_123, tmp_path / f"{name}.csv", R_CH, c)
+    write_rigid_bodies(folder / "rigid_bodies.json", bodies)
+    for name, (R_CH, c) in PLACEMENTS.items():
+        _with_fixed_hole(MOTIVE_123, folder / f"{name}.csv", R_CH, c)
+    _motive_map(folder / "label_map.yaml")
+    return PLACEMENTS
+
+
+def test_round_trip_from_motive_markers_to_poses(tmp_path):
+    rb = rigid_body_poses(MOTIVE_123)["ernesto_body"]
+    placements = assemble_motive_recordings(tmp_path)
     written = import_captures([tmp_path / "take_b.csv", tmp_path / "take_a.csv"],
-                              _motive_map(tmp_path / "label_map.yaml"),
-                              tmp_path / "rigid_bodies.json", tmp_path / "raw")
+                              tmp_path / "label_map.yaml", tmp_path / "rigid_bodies.json",
+                              tmp_path / "raw")
     assert [p.name for p in written] == ["demo_take_a.csv", "demo_take_b.csv"]
     assert leftovers(tmp_path / "raw") == ["demo_take_a.csv", "demo_take_b.csv",
                                            "rigid_bodies.json"]

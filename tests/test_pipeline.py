@@ -1,8 +1,11 @@
 """DVC end to end on small params, in a temporary copy of the repository.
 
-Checks that ``dvc repro`` builds every stage, that a second run does nothing, that a
-parameter change reruns exactly the stages downstream of it, and that stage commands
-run the code of the copy they run in (as ``dvc exp run --queue`` workspaces need).
+Checks that ``dvc repro`` builds every stage of the expanded tables, that a second
+run does nothing, that a parameter change reruns exactly the stages downstream of it
+(one experiment's diameter: that evaluation and the report), that adding an
+experiment is one table entry, that recordings converted from real capture files run
+through the data path, and that stage commands run the code of the copy they run in
+(as ``dvc exp run --queue`` workspaces need).
 """
 
 from __future__ import annotations
@@ -27,17 +30,12 @@ pytestmark = pytest.mark.pipeline
 SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0},
          "align": {"n_points": 60}, "models": {"n_basis": 8}, "check": {"n_states": 20},
          "augment": {"n_starts": 10, "max_steps": 60},
-         "train": {"max_epochs": 3, "patience": 2, "batch_size": 128},
-         "eval": {"n_episodes": 3, "workers": 2}}
-TRAINED = ("exp_1", "exp_2", "exp_3", "exp_1_literal")
-EVALUATED = ("exp_1", "exp_2", "exp_3", "exp_4", "exp_5", "gen_1", "gen_2", "exp_1_literal",
-             "exp_4_literal")
-TRAIN = {f"train@{t}" for t in TRAINED}
-EVALUATE = {f"evaluate@{e}" for e in EVALUATED}
-STAGES = ("demos", "transforms", "features", "align", "models", "model_figures", "check",
-          "augment", *sorted(TRAIN), *sorted(EVALUATE), "report")
-POLICY_EVALUATIONS = {f"evaluate@{e}" for e in ("exp_1", "exp_2", "exp_3", "gen_1", "gen_2",
-                                                 "exp_1_literal")}
+         "train": {"gradient_steps": 40, "eval_every": 20, "batch_size": 128, "seeds": 2},
+         "sim": {"max_steps": 40},
+         "eval": {"n_episodes": 3, "workers": 2},
+         "robustness": {"n_episodes": 2, "hole_lateral_error": [0.0, 0.0005],
+                        "hole_tilt_error": [0.0], "state_noise": [0.0], "clearance": [0.0004],
+                        "friction": [0.9], "peg_diameter": [0.02, 0.015]}}
 
 
 def _env() -> dict[str, str]:
@@ -62,22 +60,32 @@ def _ran(output: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", output))
 
 
-def _set_params(repo: Path, changes: dict) -> None:
+def _edit_params(repo: Path, edit) -> None:
     path = repo / "params.yaml"
     data = yaml.safe_load(path.read_text())
-    for section, values in changes.items():
-        data[section].update(values)
+    edit(data)
     path.write_text(yaml.safe_dump(data, sort_keys=False))
 
 
-@pytest.fixture(scope="module")
-def repo(tmp_path_factory) -> Path:
+def _set_params(repo: Path, changes: dict) -> None:
+    def edit(data):
+        for section, values in changes.items():
+            data[section].update(values)
+
+    _edit_params(repo, edit)
+
+
+def _stages(repo: Path) -> set[str]:
+    out = _run(repo, "dvc", "stage", "list", "--name-only")
+    return set(out.split())
+
+
+def _copy_repo(dest: Path) -> Path:
     """A git + DVC copy of this repository: tracked files, and untracked code and config.
 
     Untracked files under the artefact folders (data, models, reports) are outputs of
     the workspace's own runs and stay behind.
     """
-    dest = tmp_path_factory.mktemp("pipeline") / "repo"
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO,
                            capture_output=True, text=True, check=True).stdout.split()
     tracked = set(subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
@@ -95,41 +103,109 @@ def repo(tmp_path_factory) -> Path:
     return dest
 
 
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory) -> Path:
+    return _copy_repo(tmp_path_factory.mktemp("pipeline") / "repo")
+
+
 def test_repro_builds_everything_then_nothing(repo):
+    stages = _stages(repo)
+    assert {"align@default", "align@literal", "train@exp_3", "evaluate_policy@gen_1",
+            "evaluate_skill@exp_4_trajectory", "evaluate_reference@scripted", "robustness",
+            "report"} <= stages
     out = _run(repo, "dvc", "repro")
-    assert _ran(out) == set(STAGES)
+    assert _ran(out) == stages
     assert "Data and pipelines are up to date" in _run(repo, "dvc", "status")
     geo = pd.read_parquet(repo / "data" / "features" / "geometric.parquet")
     assert geo["demo"].nunique() == 3
+    table = json.loads((repo / "reports" / "success_table.json").read_text())
+    assert set(table["exp_1"]) == {"impedance", "position"}
+    assert len(table["exp_1"]["impedance"]["per_seed"]) == 2
+    robust = json.loads((repo / "reports" / "robustness.json").read_text())
+    assert set(robust) == {"exp_1", "exp_3", "exp_4", "scripted"}
+    assert robust["exp_1"]["hole_lateral_error"][1]["n"] == 2 * 2  # two seeds pooled
+    train = json.loads((repo / "reports" / "train" / "exp_1.json").read_text())
+    assert [s["gradient_steps"] for s in train["seeds"]] == [40, 40]
+    assert "| EXP_4 (trajectory)" in (repo / "reports" / "report.md").read_text()
     assert _ran(_run(repo, "dvc", "repro")) == set()
 
 
 def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     _run(repo, "dvc", "repro")
-    _set_params(repo, {"transforms": {"smoothing_window_s": 0.2}})
-    downstream = set(STAGES) - {"demos"}
-    assert _ran(_run(repo, "dvc", "repro")) == downstream
-    _set_params(repo, {"models": {"l_thre": 0.8}})
-    # the naive EXP_3 set does not depend on the models: its dataset is unchanged, so
-    # DVC does not retrain it (its evaluation shares the models params of the template)
-    model_downstream = {"models", "model_figures", "check", "augment", "train@exp_1",
-                        "train@exp_2", "train@exp_1_literal", *EVALUATE, "report"}
-    assert _ran(_run(repo, "dvc", "repro")) == model_downstream
-    _set_params(repo, {"train": {"max_epochs": 2}})
-    assert _ran(_run(repo, "dvc", "repro")) == TRAIN | POLICY_EVALUATIONS | {"report"}
+    stages = _stages(repo)
+    evaluations = {s for s in stages if s.startswith("evaluate_")}
+
+    _edit_params(repo, lambda d: d["experiments"]["policy"]["gen_1"].update(
+        peg_diameter_m=0.012))
+    assert _ran(_run(repo, "dvc", "repro")) == {"evaluate_policy@gen_1", "report"}
+
+    _set_params(repo, {"train": {"gradient_steps": 30}})
+    policy_evals = {s for s in evaluations if s.startswith("evaluate_policy@")}
+    trains = {s for s in stages if s.startswith("train@")}
+    assert _ran(_run(repo, "dvc", "repro")) == trains | policy_evals | {"robustness", "report"}
+
     _set_params(repo, {"eval": {"n_episodes": 4}})
-    assert _ran(_run(repo, "dvc", "repro")) == EVALUATE | {"report"}
+    assert _ran(_run(repo, "dvc", "repro")) == evaluations | {"report"}
     table = json.loads((repo / "reports" / "success_table.json").read_text())
-    assert set(table) == set(EVALUATED)
-    assert all(m["n_episodes"] == 4 for m in table.values())
-    assert (repo / "reports" / "report.md").read_text().count("| EXP_") >= 7
-    _set_params(repo, {"demos": {"n_demos": 4}})
-    status = _run(repo, "dvc", "status")
-    assert "demos" in status
-    assert _ran(_run(repo, "dvc", "repro")) == set(STAGES)
-    geo = pd.read_parquet(repo / "data" / "features" / "geometric.parquet")
-    assert geo["demo"].nunique() == 4
+    assert table["exp_4"]["impedance"]["n_episodes"] == 4
+    assert table["exp_1"]["position"]["n_episodes"] == 4 * 2
+
+    _set_params(repo, {"eval": {"workers": 1, "executor": "process"}})  # engine, not result
     assert _ran(_run(repo, "dvc", "repro")) == set()
+
+    _edit_params(repo, lambda d: d["readings"]["literal"].update(stall_eps=0.01))
+    literal = {s for s in stages if s.endswith("@literal")} | {
+        "augment@exp_1_literal", "train@exp_1_literal", "evaluate_policy@exp_1_literal",
+        "evaluate_skill@exp_4_literal", "report"}
+    assert _ran(_run(repo, "dvc", "repro")) == literal
+
+    _set_params(repo, {"transforms": {"smoothing_window_s": 0.2}})
+    assert _ran(_run(repo, "dvc", "repro")) == stages - {"demos", "evaluate_reference@scripted"}
+    assert _ran(_run(repo, "dvc", "repro")) == set()
+
+
+def test_adding_an_experiment_is_one_table_entry(repo):
+    _run(repo, "dvc", "repro")
+
+    def add(data):
+        entry = dict(data["experiments"]["skill"]["exp_5"], reading="literal",
+                     description="EXP_5, paper read literally", control_modes=["impedance"])
+        data["experiments"]["skill"]["exp_5_literal"] = entry
+
+    _edit_params(repo, add)
+    assert "evaluate_skill@exp_5_literal" in _stages(repo)
+    assert _ran(_run(repo, "dvc", "repro")) == {"evaluate_skill@exp_5_literal", "report"}
+    metrics = json.loads((repo / "reports" / "eval" / "exp_5_literal" / "impedance.json")
+                         .read_text())
+    assert (metrics["experiment"], metrics["reading"], metrics["control_mode"]) == (
+        "exp_5", "literal", "impedance")
+    assert "| EXP_5 (literal)" in (repo / "reports" / "report.md").read_text()
+
+
+def test_converted_real_captures_run_through_the_data_path(repo, tmp_path):
+    """Recordings made of real Motive marker trajectories, in the Motive format, as
+    ``demos.source``: ``dvc repro features`` reads them with the label map."""
+    from test_capture import assemble_motive_recordings
+
+    folder = repo / "data" / "recordings"
+    before = set(folder.iterdir())
+    assemble_motive_recordings(folder)
+    _edit_params(repo, lambda d: d["demos"].update(
+        source="data/recordings", format="auto",
+        label_map="data/recordings/label_map.yaml"))
+    try:
+        out = _run(repo, "dvc", "repro", "features")
+        assert _ran(out) == {"demos", "transforms", "features"}
+        raw = sorted(p.name for p in (repo / "data" / "raw").glob("demo_*.csv"))
+        assert raw == ["demo_take_a.csv", "demo_take_b.csv"]
+        report = json.loads((repo / "data" / "poses" / "report.json").read_text())
+        assert {v["status"] for v in report.values()} == {"kept"}
+        geo = pd.read_parquet(repo / "data" / "features" / "geometric.parquet")
+        assert geo["demo"].nunique() == 2
+    finally:
+        for p in set(folder.iterdir()) - before:
+            p.unlink()
+        _edit_params(repo, lambda d: d["demos"].update(source="synthetic", label_map=None))
 
 
 def test_stage_commands_import_the_code_of_their_own_copy(repo):
@@ -137,7 +213,7 @@ def test_stage_commands_import_the_code_of_their_own_copy(repo):
     original = stage.read_text()
     stage.write_text(original + "\n(__import__('pathlib').Path('ran-copy-code')).touch()\n")
     try:
-        _run(repo, "dvc", "repro", "demos")
+        _run(repo, "dvc", "repro", "-s", "demos")
         assert (repo / "ran-copy-code").exists()
     finally:
         stage.write_text(original)
@@ -148,15 +224,15 @@ def test_exp_run_and_queue_run_their_own_code(repo):
     """``dvc exp run -S`` works, and a queued experiment runs the code it was queued with."""
     _run(repo, "dvc", "repro")
     out = _run(repo, "dvc", "exp", "run", "-S", "eval.n_episodes=2")
-    assert "evaluate@exp_1" in out
-    assert json.loads((repo / "reports" / "eval" / "exp_1.json").read_text())["n_episodes"] == 2
+    assert "evaluate_skill@exp_4" in out
+    metrics = json.loads((repo / "reports" / "eval" / "exp_4" / "impedance.json").read_text())
+    assert metrics["n_episodes"] == 2
     report = repo / "src" / "peginhole" / "stages" / "report.py"
     original = report.read_text()
-    marker = 'table["queued_code_marker"] = {"success_rate": 1.0}\n'
-    report.write_text(original.replace("    with atomic_file(out / \"success_table.json\")",
-                                       "    " + marker + "    with atomic_file(out / "
-                                       "\"success_table.json\")"))
-    assert "queued_code_marker" in report.read_text()
+    anchor = '    with atomic_file(out / "success_table.json") as tmp:'
+    assert anchor in original
+    marker = '    table["queued_code_marker"] = {"success_rate": 1.0}\n'
+    report.write_text(original.replace(anchor, marker + anchor))
     _run(repo, "dvc", "exp", "run", "--queue", "-S", "eval.n_episodes=1")
     report.write_text(original)  # the workspace is back; the queued copy keeps the marker
     _run(repo, "dvc", "queue", "start")
