@@ -2,17 +2,27 @@
 
 The controller is any picklable callable from the 7-number policy state to a
 6-number action; an optional ``reset()`` is called at the start of each episode.
-Each worker owns one environment; every episode starts from a restored world, so
-the results are identical whatever the worker count (tested).
+The episodes run in chunks on a roll-out engine (:mod:`peginhole.sim.executors`:
+a local process pool or Dask). Each worker process builds an environment the first
+time a chunk needs it and keeps it for the next chunks with the same environment
+keyword arguments (also those of another evaluation); every episode starts from a
+restored world and its own seed, so the results are identical whatever the engine,
+the worker count and the chunk size (tested).
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
+import concurrent.futures as cf
+import functools
+import hashlib
+import multiprocessing.util as mp_util
 import os
+import pickle
 import sys
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -69,64 +79,135 @@ def run_episode(env: Any, controller: Controller, state: np.ndarray, state_id: i
     return record, rows
 
 
-_WORKER: dict[str, Any] = {}
+_WORKER: dict[str, OrderedDict[str, Any]] = {"envs": OrderedDict(), "controllers": OrderedDict()}
+"""This process's environments and controllers, by the digest of their pickle."""
+_FINALIZER = {"pid": 0}
+_CHUNK_LOCK = threading.Lock()
+WORKER_CACHE_SIZE = 4
+"""Environments (and controllers) a worker process keeps, least recently used dropped."""
 
 
-def _init_worker(controller: Controller, env_kwargs: dict[str, Any]) -> None:
+@dataclass(frozen=True)
+class _Pickled:
+    """An object pickled once in the parent, named by the SHA-256 of its pickle."""
+
+    key: str
+    data: bytes
+
+    @classmethod
+    def of(cls, obj: Any) -> _Pickled:
+        data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        return cls(hashlib.sha256(data).hexdigest(), data)
+
+
+def _cached(kind: str, item: _Pickled, build: Callable[[Any], Any]) -> Any:
+    """This process's object of ``item``, built from its pickle on first use."""
+    cache = _WORKER[kind]
+    if item.key in cache:
+        cache.move_to_end(item.key)
+        return cache[item.key]
+    if _FINALIZER["pid"] != os.getpid():
+        # pool and Dask workers end through multiprocessing, which skips atexit
+        mp_util.Finalize(None, close_worker_cache, exitpriority=10)
+        _FINALIZER["pid"] = os.getpid()
+    while len(cache) >= WORKER_CACHE_SIZE:
+        _, old = cache.popitem(last=False)
+        if hasattr(old, "close"):
+            old.close()
+    cache[item.key] = build(pickle.loads(item.data))
+    return cache[item.key]
+
+
+def _make_env(env_kwargs: dict[str, Any]) -> Any:
     from peginhole.sim.env import PegInHoleEnv
 
-    _WORKER["env"] = PegInHoleEnv(**env_kwargs)
-    _WORKER["controller"] = controller
+    return PegInHoleEnv(**env_kwargs)
 
 
-def _run_chunk(items: Sequence[tuple[int, np.ndarray]], trajectory: bool, seed: int | None):
-    return [run_episode(_WORKER["env"], _WORKER["controller"], s, i, trajectory, seed)
-            for i, s in items]
+def close_worker_cache() -> None:
+    """Close and forget this process's environments and controllers."""
+    envs = list(_WORKER["envs"].values())
+    for cache in _WORKER.values():
+        cache.clear()
+    for env in envs:
+        env.close()
+
+
+def _run_chunk(controller: _Pickled, env_kwargs: _Pickled,
+               items: Sequence[tuple[int, np.ndarray]], trajectory: bool, seed: int | None):
+    """Episodes of ``items`` ``[(state_id, state (7,))]``, in whatever process runs it.
+
+    One chunk at a time in a process: a Dask worker with several threads would
+    otherwise step one cached environment from two chunks at once.
+    """
+    with _CHUNK_LOCK:
+        env = _cached("envs", env_kwargs, _make_env)
+        policy = _cached("controllers", controller, lambda c: c)
+        return [run_episode(env, policy, s, i, trajectory, seed) for i, s in items]
+
+
+def _count_done(bar: tqdm, n: int, future: cf.Future) -> None:
+    if not future.cancelled():
+        bar.update(n)
 
 
 def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, Any] | None = None,
              workers: int | None = None, trajectories: bool = False, progress: bool = True,
              chunk: int = 4, seed: int | None = None, executor: str = "process",
-             scheduler: str | None = None) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+             scheduler: str | None = None, pool: cf.Executor | None = None
+             ) -> tuple[pd.DataFrame, pd.DataFrame | None]:
     """Run one episode per initial state ``states (K, 7)``.
 
     Parameters
     ----------
     controller : picklable callable state → action (with optional ``reset()``).
     env_kwargs : keyword arguments of :class:`peginhole.sim.env.PegInHoleEnv`.
-    workers : processes (default: all cores); 1 runs in this process.
+    workers : processes (default: all cores); with the process engine, 1 runs the
+        episodes in this process.
     trajectories : also return the per-step observations.
+    chunk : episodes per task.
+    seed : the seed the per-episode seeds derive from (:func:`episode_seed`).
+    executor, scheduler : the roll-out engine, ``"process"`` or ``"dask"``, and the
+        Dask scheduler's address (None: a local cluster of ``workers`` processes);
+        :func:`peginhole.sim.executors.open_executor`. Opened for this call and
+        shut down after it, unless ``pool`` is given.
+    pool : an engine that is already open (``open_executor``), to share it between
+        calls; ``workers``, ``executor`` and ``scheduler`` are then ignored.
 
     Returns
     -------
     episodes : one row per state, :data:`EPISODE_COLUMNS`, ordered by ``state_id``.
     trajectories : :data:`TRAJECTORY_COLUMNS` rows, or None.
+
+    The results do not depend on the engine, the worker count or ``chunk``: every
+    episode restores the world and draws from its own seed.
     """
-    env_kwargs = dict(env_kwargs or {})
-    workers = workers or os.cpu_count() or 1
+    if pool is None:
+        from peginhole.sim.executors import open_executor
+
+        with open_executor(executor, workers, scheduler) as own:
+            return evaluate(controller, states, env_kwargs, trajectories=trajectories,
+                            progress=progress, chunk=chunk, seed=seed, pool=own)
     items = list(enumerate(np.asarray(states, dtype=float)))
     chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
+    task = (_Pickled.of(controller), _Pickled.of(dict(env_kwargs or {})))
     bar = tqdm(total=len(items), disable=not progress, file=sys.stderr, unit="episode",
                mininterval=0.5 if sys.stderr.isatty() else 30.0)
-    results = []
-    if workers == 1:
-        _init_worker(controller, env_kwargs)
-        try:
-            for c in chunks:
-                results.extend(_run_chunk(c, trajectories, seed))
-                bar.update(len(c))
-        finally:
-            _WORKER.pop("env").close()
-    else:
-        ctx = mp.get_context("fork")
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(controller, env_kwargs)) as pool:
-            futures = [pool.submit(_run_chunk, c, trajectories, seed) for c in chunks]
-            for f in as_completed(futures):
-                out = f.result()
-                results.extend(out)
-                bar.update(len(out))
-    bar.close()
+    futures: list[cf.Future] = []
+    try:
+        for c in chunks:
+            f = pool.submit(_run_chunk, *task, c, trajectories, seed)
+            f.add_done_callback(functools.partial(_count_done, bar, len(c)))
+            futures.append(f)
+        done, _ = cf.wait(futures, return_when=cf.FIRST_EXCEPTION)
+        for f in done:
+            if f.cancelled() or f.exception() is not None:
+                f.result()  # raises the task's error here
+        results = [r for f in futures for r in f.result()]
+    finally:
+        for f in futures:  # after an error or an interrupt: nothing more to run
+            f.cancel()
+        bar.close()
     episodes = pd.DataFrame([r for r, _ in results], columns=list(EPISODE_COLUMNS))
     episodes = episodes.sort_values("state_id", ignore_index=True)
     traj = None
