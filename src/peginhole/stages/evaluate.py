@@ -9,6 +9,7 @@ column) and ``<metrics>/<mode>.json`` (:func:`peginhole.reporting.metrics.summar
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import json
 import logging
 from pathlib import Path
@@ -20,6 +21,7 @@ from peginhole.artifacts import atomic_dir
 from peginhole.config import Controller, Params
 from peginhole.control.factory import experiment_controllers
 from peginhole.reporting.metrics import summarise
+from peginhole.sim.executors import open_eval_executor
 from peginhole.sim.runner import evaluate, evaluation_states, write_results
 from peginhole.sim.setup import env_kwargs
 
@@ -27,14 +29,19 @@ log = logging.getLogger(__name__)
 
 
 def rollouts(params: Params, controllers: list[tuple[int, Any]], states, kwargs: dict[str, Any],
-             trajectories: bool = True) -> tuple[pd.DataFrame, pd.DataFrame | None]:
-    """Episodes (and trajectories) of every ``(seed, controller)`` on ``states``."""
+             trajectories: bool = True, pool: cf.Executor | None = None
+             ) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """Episodes (and trajectories) of every ``(seed, controller)`` on ``states``.
+
+    On ``pool`` if given (:func:`~peginhole.sim.executors.open_eval_executor`), else on
+    an engine of their own.
+    """
     episodes, traj = [], []
     for seed, controller in controllers:
         ep, tr = evaluate(controller, states, kwargs, workers=params.eval.workers or None,
                           trajectories=trajectories, seed=params.base.seed,
                           executor=params.eval.executor.value,
-                          scheduler=params.eval.scheduler)
+                          scheduler=params.eval.scheduler, pool=pool)
         episodes.append(ep.assign(seed=seed))
         if tr is not None:
             traj.append(tr.assign(seed=seed))
@@ -49,10 +56,11 @@ def run_evaluate(params: Params, key: str, out: Path, metrics: Path, models: Pat
     controllers = experiment_controllers(params, e, models, policies)
     states = evaluation_states(params.base.seed, params.eval.n_episodes, params.task_space)
     summaries = {}
-    with atomic_dir(out) as tmp_out, atomic_dir(metrics) as tmp_metrics:
+    with atomic_dir(out) as tmp_out, atomic_dir(metrics) as tmp_metrics, \
+            open_eval_executor(params.eval) as pool:  # one engine for every mode and seed
         for mode in e.control_modes:
             episodes, traj = rollouts(params, controllers, states,
-                                      env_kwargs(params, e.peg_diameter_m, mode))
+                                      env_kwargs(params, e.peg_diameter_m, mode), pool=pool)
             summary = summarise(key, e, mode.value, episodes, e.controller == Controller.POLICY)
             write_results(tmp_out / mode.value, episodes, traj)
             (tmp_metrics / f"{mode.value}.json").write_text(json.dumps(summary, indent=2) + "\n")

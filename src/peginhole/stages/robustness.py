@@ -30,6 +30,7 @@ from peginhole.reporting.metrics import failure_reasons
 from peginhole.reporting.plots import plot_robustness
 from peginhole.reporting.stats import wilson_interval
 from peginhole.seeding import rng_for
+from peginhole.sim.executors import open_eval_executor
 from peginhole.sim.runner import evaluate
 from peginhole.sim.setup import env_kwargs
 from peginhole.task_space import peg_pose, policy_state, sample_task_space
@@ -95,30 +96,28 @@ def run_robustness(params: Params, models_root: Path, policies_root: Path, out: 
             policies_root / e.dataset if e.dataset else None)
     cache: dict[tuple[str, str, float], pd.DataFrame] = {}
     rows, result = [], {}
-    for key, seeded in controllers.items():
-        result[key] = {}
-        for factor in FACTORS:
-            points = []
-            for level in getattr(r, factor):
-                at_nominal = np.isclose(level, nominal[factor], rtol=0, atol=1e-12)
-                cache_key = (key, "nominal", 0.0) if at_nominal else (key, factor, level)
-                if cache_key not in cache:
-                    kwargs = point_kwargs(params, factor, level)
-                    parts = []
-                    for seed, controller in seeded:
-                        ep, _ = evaluate(controller, states, kwargs,
-                                         workers=params.eval.workers or None,
-                                         seed=params.base.seed,
-                                         executor=params.eval.executor.value,
-                                         scheduler=params.eval.scheduler, progress=False)
-                        parts.append(ep.assign(seed=seed))
-                    cache[cache_key] = pd.concat(parts, ignore_index=True)
-                episodes = cache[cache_key]
-                points.append(summarise_point(episodes, float(level)))
-                rows.append(episodes.assign(controller=key, factor=factor, level=float(level)))
-                log.info("robustness: %s, %s = %g: %.1f%% of %d", key, factor, level,
-                         100 * points[-1]["success_rate"], points[-1]["n"])
-            result[key][factor] = points
+    with open_eval_executor(params.eval) as pool:  # one engine, and its workers, for every point
+        for key, seeded in controllers.items():
+            result[key] = {}
+            for factor in FACTORS:
+                points = []
+                for level in getattr(r, factor):
+                    at_nominal = np.isclose(level, nominal[factor], rtol=0, atol=1e-12)
+                    cache_key = (key, "nominal", 0.0) if at_nominal else (key, factor, level)
+                    if cache_key not in cache:
+                        kwargs = point_kwargs(params, factor, level)
+                        parts = []
+                        for seed, controller in seeded:
+                            ep, _ = evaluate(controller, states, kwargs,
+                                             seed=params.base.seed, progress=False, pool=pool)
+                            parts.append(ep.assign(seed=seed))
+                        cache[cache_key] = pd.concat(parts, ignore_index=True)
+                    episodes = cache[cache_key]
+                    points.append(summarise_point(episodes, float(level)))
+                    rows.append(episodes.assign(controller=key, factor=factor, level=float(level)))
+                    log.info("robustness: %s, %s = %g: %.1f%% of %d", key, factor, level,
+                             100 * points[-1]["success_rate"], points[-1]["n"])
+                result[key][factor] = points
     with atomic_dir(out) as tmp, atomic_file(metrics) as tmp_metrics, \
             atomic_file(figure) as tmp_figure:  # all three replace their targets, or none
         write_table(pd.concat(rows, ignore_index=True), tmp / "episodes.parquet")
