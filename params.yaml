@@ -91,26 +91,39 @@ check:                      # closed-loop kinematic check (perfect tracking, no 
   entry_x_m: 0.0002         # misaligned entry: below the mouth with x or beta above these
   entry_beta_rad: 0.017453292519943295   # 1 degree
 
-sim:                        # PyBullet environment (README, Simulation: the numbers behind these)
-  time_step_s: 0.001        # 1 kHz: at 240 Hz a tilted peg pushed through the wall
-  substeps: 17              # physics steps per control step (about 59 Hz control)
-  solver_iterations: 150
+sim:                        # PyBullet cell (docs/simulation.md: the measurements behind these)
+  controller: impedance     # impedance (Cartesian, at the tool centre) | position (IK, 0.1)
+  obs_mode: pose            # pose (7 numbers) | pose_wrench (13: + contact wrench, hole frame)
+  time_step_s: 0.001        # at 1.7 ms a centred zero-clearance peg entered 2-24 of 72 starts
+  substeps: 17              # physics steps per control step (17 ms, about 59 Hz control)
+  solver_iterations: 100    # steady contact forces as at 300; first-impact step force 38 N vs 32 N
   contact_erp: 0.8
   contact_breaking_threshold_m: 0.002
-  collision_margin_m: 0.0001  # Bullet's 1 mm default rounds edges: offsets slide in
-  friction: 0.9               # dry steel; at 0.8 a centred zero-clearance peg slid in
-  position_gain: 0.3
+  contact_slop_m: 1.0e-6    # PyBullet's 1e-5 let a zero-clearance peg slide in under 10 um overlap
+  collision_margin_m: 5.0e-5  # 0.1 mm rounded the mouth into a lead-in: zero clearance entered
+  hole_segments: 32         # 16 is 2.3x cheaper in contact, but zero clearance entered 4 of 72
+  friction: 0.9               # dry steel; at 0.8 a centred zero-clearance peg slid in (0.1)
+  ramp_fraction: 0.75       # set-point (joint-target) ramp: the first 13 of 17 physics steps
+  position_gain: 0.3        # position mode only
   torque_scale: 1.0         # times the Panda's joint torque limits
+  stiffness_pos_n_per_m: 4000.0     # K; only K / M0 matters: 28 rad/s
+  stiffness_rot_nm_per_rad: 120.0   # the same 28 rad/s in rotation
+  damping_ratio: 0.7        # blocked 1 mm/step push: 25 N steady (zeta 2: 63 N, over the limit)
+  inertia_pos_kg: 5.0       # M0, the shaped inertia of F = Lambda M0^-1 [K e - D (v - v_d)]
+  inertia_rot_kgm2: 0.15
+  null_stiffness_nm_per_rad: 10.0   # null-space posture term
+  null_damping_nms_per_rad: 6.3
+  force_limit_n: 50.0       # on the control step's mean contact force (a filtered estimate)
   ik_iterations: 100
   ik_residual: 1.0e-6
   grasp_offset_m: 0.04      # tool centre (link 11) to the peg tip, along the peg axis
   max_steps: 200            # control steps per episode
-  success_tolerance_m: 0.0005  # success: tip within this of the full mating depth
   ik_error_m: 0.003         # free-space tracking error that counts as an IK failure
   workspace_lateral_m: 0.06
   workspace_height_m: 0.1
-  fault_penetration_m: 0.002  # contact penetration that counts as a physics fault
-  jam_steps: 25             # in contact without getting deeper for this many steps: a jam
+  workspace_below_bottom_m: 0.005   # tip this far below the bore's bottom: beside the block
+  fault_penetration_m: 0.0005  # contact penetration that counts as a physics fault
+  jam_steps: 15             # in contact without getting 0.1 mm deeper: a jam (successes: <= 8)
 
 augment:                    # EXP_1 / EXP_2 knowledge datasets (EXP_3 uses the demonstrations)
   n_starts: 400             # seeded task-space start states, rolled out in closed loop

@@ -1,154 +1,302 @@
-"""The PyBullet environment: Gymnasium contract, determinism, physics validation (SPEC §5)."""
+"""The PyBullet cell: Gymnasium contract, determinism, perception errors, wrench, force
+limit, honest success, physics validation in both control modes (docs/simulation.md).
+
+``pytest -s`` prints every validation case's depth, raw and filtered peak force and
+outcome, per control mode.
+"""
 
 from __future__ import annotations
+
+import math
 
 import gymnasium as gym
 import numpy as np
 import pandas as pd
 import pytest
 from gymnasium.utils.env_checker import check_env
-from scipy.spatial.transform import Rotation
 
 import peginhole  # noqa: F401  (registers PegInHole-v0)
-from peginhole.config import Params, PartsParams
-from peginhole.parts import penetration
-from peginhole.sim.env import PegInHoleEnv
-from peginhole.sim.runner import evaluate, evaluation_states, write_results
+from peginhole.config import Params, SimParams, SuccessParams, params_from_dict
+from peginhole.errors import ParamsError
+from peginhole.sim.env import EPISODE_FIELDS, FAILURE_REASONS, PegInHoleEnv
+from peginhole.sim.runner import (
+    EPISODE_COLUMNS,
+    episode_seed,
+    evaluate,
+    evaluation_states,
+    write_results,
+)
 from peginhole.sim.scripted import ScriptedController
-from peginhole.task_space import R_ALIGNED, policy_state
+from peginhole.sim.validation import (
+    DOWN,
+    cases,
+    run_case,
+    start_state,
+    wedge_depth,
+    zero_clearance_starts,
+)
 
 pytestmark = pytest.mark.sim
-DOWN = np.array([0.0, 0.0, -0.001, 0.0, 0.0, 0.0])
+MODES = ("impedance", "position")
 WALL_TOLERANCE_M = 1e-4
 MOUTH_M = 1e-3
-"""A peg that "cannot enter" stays within this of the mouth (the edges are rounded by the
-0.1 mm collision margins of both shapes)."""
+"""A peg that "cannot enter" stays within this of the mouth."""
+ERRORS = {"hole_lateral_error_m": 0.0003, "hole_tilt_error_rad": 0.01,
+          "state_noise_pos_m": 5e-5, "state_noise_rot_rad": 0.001,
+          "grasp_lateral_error_m": 0.0002, "grasp_tilt_error_rad": 0.005}
+"""Every perception error on at once, for the determinism tests."""
+NO_LIMIT = 1e9
 
 
-def _state(x=0.0, y=0.0, z=0.005, tilt_deg=0.0):
-    R = Rotation.from_rotvec([np.radians(tilt_deg), 0.0, 0.0]).as_matrix() @ R_ALIGNED
-    return policy_state(R[None], np.array([[x, y, z]]))[0]
-
-
-def _push(env, state, steps=40, action=DOWN):
-    """Constant action from ``state``; the final info and the worst geometric penetration."""
-    env.reset(options={"initial_state": state})
-    parts = PartsParams(peg_diameter_m=2 * env.peg_radius,
-                        clearance_m=max(2 * (env.hole_radius - env.peg_radius), 1e-9),
-                        depth_m=env.depth, peg_length_m=env.peg_length)
-    worst = 0.0
-    for _ in range(steps):
-        _, _, terminated, truncated, info = env.step(action)
-        R, p = env.peg_pose()
-        worst = max(worst, float(penetration(R[None], p[None], parts)[0]))
+def _roll(env, actions, seed=None, state=None):
+    obs, info = env.reset(seed=seed, options=None if state is None else {"initial_state": state})
+    out = [(obs, info)]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append((obs, info, reward, terminated, truncated))
         if terminated or truncated:
             break
-    return info, worst
+    return out
 
 
-@pytest.fixture(scope="module")
-def env():
-    e = PegInHoleEnv()
-    yield e
-    e.close()
+# ---- Gymnasium contract ----
 
-
-def test_make_by_registered_id_and_check_env():
+def test_make_by_registered_id():
     e = gym.make("peginhole:PegInHole-v0", peg_diameter=0.02, clearance=0.0004, depth=0.012)
-    check_env(e.unwrapped, skip_render_check=False)
     obs, info = e.reset(seed=3, options={"initial_state": [0, 0, 0.005, 1, 0, 0, 0]})
     assert obs.dtype == np.float32
     assert obs.shape == (7,)
     np.testing.assert_allclose(obs[:3], [0, 0, 0.005], atol=1e-5)
-    assert set(info) >= {"depth", "lateral_error", "tilt", "peak_force", "success",
-                         "failure_reason"}
+    assert set(EPISODE_FIELDS.values()) <= set(info)
+    assert {"wrench", "contact_force_n"} <= set(info)
     e.close()
 
 
-def test_same_seed_environments_step_identically():
-    a, b = PegInHoleEnv(), PegInHoleEnv()
-    oa, _ = a.reset(seed=11)
-    ob, _ = b.reset(seed=11)
-    np.testing.assert_array_equal(oa, ob)
+@pytest.mark.parametrize("obs_mode", ["pose", "pose_wrench"])
+@pytest.mark.parametrize("mode", MODES)
+def test_check_env(mode, obs_mode):
+    e = PegInHoleEnv(sim={"controller": mode}, obs_mode=obs_mode, render_mode="rgb_array")
+    check_env(e, skip_render_check=False)
+    obs, info = e.reset(seed=1)
+    assert obs.shape == ((7,) if obs_mode == "pose" else (13,))
+    assert obs.dtype == np.float32
+    assert info["wrench"].shape == (6,)
+    e.close()
+
+
+def test_obs_mode_defaults_to_the_sim_param_and_is_checked():
+    e = PegInHoleEnv(sim={"obs_mode": "pose_wrench"})
+    assert e.observation_space.shape == (13,)
+    e.close()
+    with pytest.raises(ValueError, match=r"obs_mode: expected 'pose' or 'pose_wrench'"):
+        PegInHoleEnv(obs_mode="wrench")
+
+
+def test_bad_arguments():
+    e = PegInHoleEnv()
+    with pytest.raises(ValueError, match=r"initial_state.*expected 7 finite numbers"):
+        e.reset(options={"initial_state": [0, 0, 0.005]})
+    e.close()
+    with pytest.raises(ValueError, match=r"hole_lateral_error_m: expected a magnitude"):
+        PegInHoleEnv(hole_lateral_error_m=-0.001)
+    with pytest.raises(ParamsError, match=r"sim.controller.*'impedance' or 'position'"):
+        params_from_dict({"sim": {"controller": "force"}})
+
+
+# ---- determinism ----
+
+@pytest.mark.parametrize("mode", MODES)
+def test_same_seed_same_episode_with_perception_errors(mode):
+    a = PegInHoleEnv(sim={"controller": mode}, obs_mode="pose_wrench", **ERRORS)
+    b = PegInHoleEnv(sim={"controller": mode}, obs_mode="pose_wrench", **ERRORS)
     actions = np.random.default_rng(0).uniform(-1, 1, (30, 6)) * a.action_space.high
-    for act in actions:
-        ra, rb = a.step(act), b.step(act)
-        np.testing.assert_array_equal(ra[0], rb[0])
-        assert ra[1:4] == rb[1:4]
+    actions[:, 2] = -a.action_space.high[2]  # downwards, so that the peg meets the block
+    ra, rb = _roll(a, actions, seed=11), _roll(b, actions, seed=11)
+    assert len(ra) == len(rb)
+    for x, y in zip(ra, rb, strict=True):
+        np.testing.assert_array_equal(x[0], y[0])
+        np.testing.assert_array_equal(x[1]["wrench"], y[1]["wrench"])
+        assert {k: v for k, v in x[1].items() if k != "wrench"} == \
+            {k: v for k, v in y[1].items() if k != "wrench"}
+        assert x[2:] == y[2:]
+    # the same environment, reset again with the same seed after another episode
+    _roll(a, actions[:5], seed=12)
+    rc = _roll(a, actions, seed=11)
+    np.testing.assert_array_equal(np.array([r[0] for r in rc]), np.array([r[0] for r in ra]))
     a.close()
     b.close()
 
 
-def test_bad_initial_state(env):
-    with pytest.raises(ValueError, match=r"initial_state.*expected 7 finite numbers"):
-        env.reset(options={"initial_state": [0, 0, 0.005]})
-
-
-def test_aligned_peg_inserts_fully(env):
-    info, worst = _push(env, _state())
-    assert info["success"]
-    assert info["depth"] == pytest.approx(0.012, abs=5e-4)
-    assert info["max_penetration"] <= WALL_TOLERANCE_M
-    assert worst <= WALL_TOLERANCE_M
-
-
-@pytest.mark.parametrize(("x", "y"), [(0.001, 0.0), (0.0, -0.0015), (0.003, 0.003)])
-def test_offset_peg_without_lateral_correction_stays_on_the_rim(env, x, y):
-    info, worst = _push(env, _state(x, y))
-    assert not info["success"]
-    assert info["depth"] < MOUTH_M
-    assert info["max_penetration"] <= WALL_TOLERANCE_M
-    assert worst <= WALL_TOLERANCE_M
-
-
-@pytest.mark.parametrize("clearance", [0.0, -0.0001])
-def test_zero_clearance_and_interference_cannot_enter(clearance):
-    e = PegInHoleEnv(clearance=clearance)
-    info, _ = _push(e, _state())
+def test_reset_seed_draws_the_perception_errors():
+    e = PegInHoleEnv(hole_lateral_error_m=0.001, hole_tilt_error_rad=0.02)
+    start = start_state(z=0.01)
+    errors = []
+    for seed in (1, 2, 1):
+        obs, info = e.reset(seed=seed, options={"initial_state": start})
+        np.testing.assert_allclose(obs[:3], start[:3], atol=2e-5)  # the commanded pose in Ĥ
+        errors.append((e._hole_p.copy(), info["tilt_rad"]))
+        # the true peg is displaced by the hole error: 1 mm sideways, tilted by 0.02 rad
+        assert np.hypot(*e._hole_p[:2]) == pytest.approx(0.001)
+        assert info["tilt_rad"] == pytest.approx(0.02, abs=1e-4)
+    np.testing.assert_array_equal(errors[0][0], errors[2][0])
+    assert not np.allclose(errors[0][0], errors[1][0])
     e.close()
-    print(f"clearance {1e3 * clearance:.1f} mm: depth {1e3 * info['depth']:.2f} mm, "
-          f"contact penetration {1e3 * info['max_penetration']:.3f} mm")
-    assert not info["success"]
-    assert info["depth"] < MOUTH_M
-    # an interference fit overlaps the wall by its radial interference before any force
-    assert info["max_penetration"] - max(0.0, -0.5 * clearance) <= WALL_TOLERANCE_M
 
 
-def test_rigidly_tilted_peg_jams_near_the_geometric_prediction(env):
-    """5° tilt, 20 mm peg, 0.2 mm radial clearance: the tilted peg wedges at about 5.5 mm."""
-    tilt = np.radians(5.0)
-    D, d = 2 * env.hole_radius, 2 * env.peg_radius
-    predicted = (D - d * np.cos(tilt)) / np.sin(tilt) * np.cos(tilt)  # tip depth at wedging
-    info, worst = _push(env, _state(tilt_deg=5.0), steps=40)
-    print(f"5° tilt: jammed at {1e3 * info['depth']:.2f} mm, geometry {1e3 * predicted:.2f} mm, "
-          f"tilt held {np.degrees(info['tilt']):.2f}°")
-    assert not info["success"]
-    assert abs(info["depth"] - predicted) < 1e-3
-    assert info["max_penetration"] <= WALL_TOLERANCE_M
-    assert worst <= WALL_TOLERANCE_M
+def test_grasp_error_moves_the_true_peg_not_the_belief():
+    e = PegInHoleEnv(grasp_lateral_error_m=0.0005, grasp_tilt_error_rad=0.01)
+    obs, info = e.reset(seed=4, options={"initial_state": start_state(z=0.01)})
+    p_b = e.believed_pose()[1]
+    p_t = e.peg_pose()[1]
+    np.testing.assert_allclose(obs[:3], [0, 0, 0.01], atol=2e-5)
+    assert info["tilt_rad"] == pytest.approx(0.01, abs=1e-4)
+    # the tip moves by the lateral error and by the tilt about the tool centre (40 mm up),
+    # in random directions
+    swing = 0.04 * math.sin(0.01)
+    assert abs(0.0005 - swing) - 1e-6 <= np.linalg.norm(p_t - p_b) <= 0.0005 + swing + 1e-6
+    e.close()
 
 
 def test_runner_results_do_not_depend_on_worker_count(tmp_path):
     states = evaluation_states(Params().base.seed, 6, Params().task_space)
-    one, traj1 = evaluate(ScriptedController(), states, workers=1, trajectories=True,
-                          progress=False, chunk=2)
-    two, traj2 = evaluate(ScriptedController(), states, workers=2, trajectories=True,
-                          progress=False, chunk=2)
+    kwargs = {**ERRORS, "hole_lateral_error_m": 0.0001}
+    one, traj1 = evaluate(ScriptedController(), states, kwargs, workers=1, trajectories=True,
+                          progress=False, chunk=2, seed=5)
+    two, traj2 = evaluate(ScriptedController(), states, kwargs, workers=2, trajectories=True,
+                          progress=False, chunk=3, seed=5)
     assert one.equals(two)
     assert traj1.equals(traj2)
+    assert list(one.columns) == list(EPISODE_COLUMNS)
     assert list(one.state_id) == list(range(6))
+    assert list(one.episode_seed) == [episode_seed(5, i) for i in range(6)]
+    assert set(one.failure_reason.dropna()) <= set(FAILURE_REASONS)
     write_results(tmp_path / "eval", one, traj1)
     assert pd.read_parquet(tmp_path / "eval" / "episodes.parquet").equals(one)
     assert pd.read_parquet(tmp_path / "eval" / "trajectories.parquet").equals(traj1)
 
 
+def test_episode_seed_depends_only_on_base_seed_and_state_id():
+    assert episode_seed(3, 7) == episode_seed(3, 7)
+    assert len({episode_seed(3, i) for i in range(100)}) == 100
+    assert episode_seed(3, 7) != episode_seed(4, 7)
+
+
+# ---- wrench, force limit, success ----
+
+def test_wrench_is_the_contact_force_on_the_peg():
+    """Pressed on the top face and dragged in +y: normal force up, friction against y."""
+    e = PegInHoleEnv(obs_mode="pose_wrench", sim={"force_limit_n": NO_LIMIT})
+    obs, info = e.reset(options={"initial_state": start_state(x=0.025, z=0.001)})
+    assert not info["wrench"].any()
+    assert not obs[7:].any()
+    for _ in range(3):
+        obs, _, _, _, info = e.step(DOWN)
+    assert info["wrench"][2] > 5.0  # the block pushes the peg up
+    assert info["contact_force_n"] == pytest.approx(np.linalg.norm(info["wrench"][:3]))
+    y0 = e.peg_pose()[1][1]
+    for _ in range(4):
+        obs, _, _, _, info = e.step([0.0, 0.001, -0.0003, 0.0, 0.0, 0.0])
+    assert e.peg_pose()[1][1] > y0  # it moves in +y ...
+    assert info["wrench"][1] < -1.0  # ... and friction on the peg points in -y
+    np.testing.assert_allclose(obs[7:10], info["wrench"][:3], rtol=1e-5, atol=1e-4)
+    assert 5 <= info["contact_steps"] <= 7
+    assert 0.0 < info["mean_contact_force_n"] <= info["peak_filtered_force_n"] <= \
+        info["peak_force_n"]
+    e.close()
+
+
+def test_success_requires_the_tip_inside_the_bore():
+    e = PegInHoleEnv(success=SuccessParams(depth_tolerance_m=0.001))
+    assert e.success.depth_tolerance_m == 0.001
+    e.close()
+    with pytest.raises(Exception, match=r"depth_tolerance_m: expected a tolerance"):
+        SuccessParams(depth_tolerance_m=-1.0)
+
+
+# ---- physics validation, both modes ----
+
+def _check_common(r, limit):
+    """Assertions that hold in every case: penetration, and no unreported force excess."""
+    assert r.max_penetration - r.interference <= WALL_TOLERANCE_M
+    assert r.geometric_penetration - r.interference <= WALL_TOLERANCE_M
+    if r.peak_filtered > limit:
+        assert r.failure == "force limit"
+        assert not r.success
+    if r.failure == "force limit":
+        assert not r.success
+
+
+@pytest.mark.parametrize("limit", [None, NO_LIMIT], ids=["limit", "no-limit"])
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("case", cases(), ids=lambda c: c.name)
+def test_validation_case(case, mode, limit):
+    sim = {"controller": mode} if limit is None else {"controller": mode, "force_limit_n": limit}
+    r = run_case(case, sim=sim)
+    force_limit = SimParams().force_limit_n if limit is None else limit
+    print(f"\n[{mode}, force limit {'on' if limit is None else 'off'}] {r.row()}")
+    _check_common(r, force_limit)
+    name = case.name
+    if name == "aligned, to the bottom":
+        assert r.success
+        if mode == "impedance":
+            assert r.peak_filtered < 0.5 * force_limit
+    elif name == "aligned, pushed 1 mm/step":
+        if mode == "position" and limit is None:  # rammed into the bottom: forced in, stopped
+            assert r.depth >= 0.0115
+            assert r.failure == "force limit"
+        else:
+            assert r.success
+    elif name.startswith("offset") or name in ("zero clearance", "0.1 mm interference"):
+        assert not r.success
+        assert r.depth < MOUTH_M
+    elif name == "5° held":
+        assert not r.success
+        if r.failure != "force limit":  # position control with the limit on stops it sooner
+            predicted = wedge_depth(0.02, 0.0004, math.radians(5.0))
+            assert abs(r.lowest - predicted) < (0.5e-3 if mode == "impedance" else 1e-3)
+    elif name == "5° pushed, zero rotation":
+        assert not r.success
+        assert r.depth < 0.007  # no ratchet: the set-point follows the tool, not the peg
+        if mode == "impedance":
+            assert r.peak_filtered < force_limit
+            outcome = "straightened" if r.tilt < math.radians(1.0) else "stopped"
+            print(f"  -> {outcome} at {1e3 * r.depth:.2f} mm, tilt {math.degrees(r.tilt):.2f}°, "
+                  f"{r.peak_filtered:.1f} N filtered")
+    elif name.startswith("beside the block"):
+        assert not r.ever_success
+        assert r.depth > 0.0115
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_zero_clearance_cannot_enter_from_near_centred_starts(mode):
+    e = PegInHoleEnv(clearance=0.0, sim={"controller": mode, "force_limit_n": NO_LIMIT})
+    depths = []
+    for state in zero_clearance_starts()[::2]:
+        e.reset(seed=0, options={"initial_state": state})
+        for _ in range(25):
+            *_, terminated, truncated, info = e.step(DOWN)
+            if terminated or truncated:
+                break
+        depths.append(info["depth_m"])
+    e.close()
+    print(f"\n[{mode}] zero clearance, {len(depths)} starts: deepest "
+          f"{1e3 * max(depths):.2f} mm")
+    assert max(depths) < MOUTH_M
+
+
+@pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("diameter", [0.02, 0.015, 0.01])
-def test_scripted_reference_controller_solves_the_task(diameter):
+def test_scripted_reference_controller_solves_the_task(diameter, mode):
     params = Params()
     states = evaluation_states(params.base.seed, 200, params.task_space)
-    episodes, _ = evaluate(ScriptedController(), states, {"peg_diameter": diameter},
-                           progress=False)
+    episodes, _ = evaluate(ScriptedController(), states,
+                           {"peg_diameter": diameter, "sim": {"controller": mode}},
+                           progress=False, seed=params.base.seed)
     rate = episodes.success.mean()
-    print(f"scripted controller, {1e3 * diameter:.0f} mm: {100 * rate:.1f}% of 200, failures "
-          f"{episodes.failure_reason.value_counts().to_dict()}")
+    print(f"\nscripted controller, {mode}, {1e3 * diameter:.0f} mm: {100 * rate:.1f}% of 200, "
+          f"median steps {episodes.steps.median():.0f}, failures "
+          f"{episodes.failure_reason.value_counts().to_dict()}, peak filtered force "
+          f"median {episodes.peak_filtered_force_n.median():.1f} N, max "
+          f"{episodes.peak_filtered_force_n.max():.1f} N")
     assert rate >= 0.98
+    assert not (episodes.failure_reason == "force limit").any()

@@ -306,44 +306,93 @@ class CheckParams:
 
 
 @dataclass(frozen=True)
+class SuccessParams:
+    """What counts as a successful insertion (docs/simulation.md, "Honest success").
+
+    The tip within ``depth_tolerance_m`` of the full mating depth, laterally within the
+    radial clearance plus ``lateral_margin_m`` of the hole axis (inside the bore, not
+    beside the block), no peg-hole contact penetration above ``max_penetration_m`` at
+    any time of the episode, and no force-limit stop.
+    """
+
+    depth_tolerance_m: float = 0.0005
+    lateral_margin_m: float = 5e-5
+    max_penetration_m: float = 1e-4
+
+    def __post_init__(self) -> None:
+        for key in ("depth_tolerance_m", "lateral_margin_m", "max_penetration_m"):
+            _check(self, key, lambda v: 0 <= v < 0.01 and math.isfinite(v),
+                   "a tolerance in [0, 0.01) m")
+
+
+@dataclass(frozen=True)
 class SimParams:
     """PyBullet settings of the environment, chosen to pass the physics validation suite.
 
-    Time step and solver iterations bound the wall penetration of a peg pushed by a
-    position-controlled arm; ``friction`` decides whether a zero-clearance peg can
-    enter and whether a tilted peg wedges or sticks at the mouth (README, Simulation).
+    ``controller`` is ``"impedance"`` (a Cartesian impedance law at the tool centre,
+    evaluated at every physics step) or ``"position"`` (IK and joint position control,
+    the 0.1 behaviour). Time step and solver iterations bound the wall penetration;
+    ``friction`` decides whether a zero-clearance peg can enter and whether a tilted
+    peg wedges. The impedance gains, the force limit and the measurements behind every
+    value are in docs/simulation.md.
     """
 
+    controller: str = "impedance"
+    obs_mode: str = "pose"
     time_step_s: float = 0.001
     substeps: int = 17
-    solver_iterations: int = 150
+    solver_iterations: int = 100
     contact_erp: float = 0.8
     contact_breaking_threshold_m: float = 0.002
-    collision_margin_m: float = 0.0001
+    contact_slop_m: float = 1e-6
+    collision_margin_m: float = 5e-5
+    hole_segments: int = 32
     friction: float = 0.9
+    ramp_fraction: float = 0.75
     position_gain: float = 0.3
     torque_scale: float = 1.0
+    stiffness_pos_n_per_m: float = 4000.0
+    stiffness_rot_nm_per_rad: float = 120.0
+    damping_ratio: float = 0.7
+    inertia_pos_kg: float = 5.0
+    inertia_rot_kgm2: float = 0.15
+    null_stiffness_nm_per_rad: float = 10.0
+    null_damping_nms_per_rad: float = 6.3
+    force_limit_n: float = 50.0
     ik_iterations: int = 100
     ik_residual: float = 1e-6
     grasp_offset_m: float = 0.04
     max_steps: int = 200
-    success_tolerance_m: float = 0.0005
     ik_error_m: float = 0.003
     workspace_lateral_m: float = 0.06
     workspace_height_m: float = 0.1
-    fault_penetration_m: float = 0.002
-    jam_steps: int = 25
+    workspace_below_bottom_m: float = 0.005
+    fault_penetration_m: float = 0.0005
+    jam_steps: int = 15
 
     def __post_init__(self) -> None:
+        _check(self, "controller", lambda v: v in ("impedance", "position"),
+               "'impedance' or 'position'")
+        _check(self, "obs_mode", lambda v: v in ("pose", "pose_wrench"),
+               "'pose' or 'pose_wrench'")
         _check(self, "time_step_s", lambda v: 1e-5 <= v <= 0.01, "a time step in [1e-5, 0.01] s")
         for key in ("substeps", "solver_iterations", "ik_iterations", "max_steps", "jam_steps"):
             _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
+        _check(self, "hole_segments", lambda v: isinstance(v, int) and 8 <= v <= 64,
+               "an integer in [8, 64] (more than 16 shapes need the box-ring URDF)")
         _check(self, "contact_erp", lambda v: 0 < v <= 1, "an ERP in (0, 1]")
         _check(self, "friction", _non_negative, "a friction coefficient >= 0")
+        _check(self, "contact_slop_m", lambda v: 0 <= v <= 1e-3, "a length in [0, 0.001] m")
+        _check(self, "ramp_fraction", lambda v: 0 < v <= 1, "a share of the control step in (0, 1]")
         _check(self, "position_gain", lambda v: 0 < v <= 1, "a gain in (0, 1]")
+        _check(self, "damping_ratio", lambda v: 0 < v <= 10, "a damping ratio in (0, 10]")
+        for key in ("null_stiffness_nm_per_rad", "null_damping_nms_per_rad"):
+            _check(self, key, _non_negative, "a gain >= 0")
         for key in ("contact_breaking_threshold_m", "collision_margin_m", "torque_scale",
-                    "ik_residual", "grasp_offset_m", "success_tolerance_m", "ik_error_m",
-                    "workspace_lateral_m", "workspace_height_m", "fault_penetration_m"):
+                    "stiffness_pos_n_per_m", "stiffness_rot_nm_per_rad", "inertia_pos_kg",
+                    "inertia_rot_kgm2", "force_limit_n", "ik_residual", "grasp_offset_m",
+                    "ik_error_m", "workspace_lateral_m", "workspace_height_m",
+                    "workspace_below_bottom_m", "fault_penetration_m"):
             _check(self, key, _positive, "a positive value")
 
 

@@ -67,10 +67,10 @@ def peg_urdf(radius: float, length: float, mass: float = 0.05) -> str:
 
 
 def write_assets(folder: Path, hole_radius: float, depth: float, peg_radius: float,
-                 peg_length: float) -> tuple[Path, Path]:
+                 peg_length: float, n_segments: int = 32) -> tuple[Path, Path]:
     """Write ``hole.urdf`` and ``peg.urdf`` into ``folder``; return their paths."""
     folder.mkdir(parents=True, exist_ok=True)
     hole, peg = folder / "hole.urdf", folder / "peg.urdf"
-    hole.write_text(hole_urdf(hole_radius, depth))
+    hole.write_text(hole_urdf(hole_radius, depth, n_segments=n_segments))
     peg.write_text(peg_urdf(peg_radius, peg_length))
     return hole, peg

@@ -1,41 +1,13 @@
-"""The peg-in-hole environment: a Franka Panda inserting a peg, PyBullet + Gymnasium.
+"""The peg-in-hole cell: a Franka Panda inserting a peg, PyBullet + Gymnasium.
 
-Observation
-    The policy state of Eq. 12 (SPEC §2): the peg tip position in the hole frame H
-    (m) and the peg orientation in H as a quaternion (x, y, z, w), ``w >= 0``;
-    ``Box(-inf, inf, (7,), float32)``.
-Action
-    The increment of Eq. 13: ``(Δp, Δr)``, tip displacement (m) and rotation vector
-    about the tip (rad) in H, ``R_next = Exp(Δr) R_now``; clipped to
-    ``control.max_step_m`` and ``control.max_step_rad`` (the action space's bounds).
-    Applied as position control: target tip pose = current tip pose + action, the
-    tool-centre target (link 11) from it, IK, joint position control for
-    ``sim.substeps`` physics steps, the joint targets interpolated from the current
-    joints to the IK solution over the first three quarters of them.
-Episode end
-    terminated on success (tip within ``sim.success_tolerance_m`` of the mating
-    depth), IK failure, leaving the workspace or a physics fault; truncated as a jam
-    when the peg has been in contact for ``sim.jam_steps`` steps without getting
-    0.1 mm deeper, or after ``sim.max_steps`` steps (a timeout, or a jam if the tip is
-    inside the bore and stuck).
-Reward
-    1 on the step that succeeds, 0 otherwise.
-Info
-    ``depth`` (m below the mouth, negative above), ``lateral_error`` (m), ``tilt``
-    (rad), ``peak_force`` (N, largest total normal contact force so far),
-    ``max_penetration`` (m, deepest peg-hole contact penetration so far), ``success``
-    and ``failure_reason`` (None or one of :data:`FAILURE_REASONS`).
-
-The world frame is H: the hole block's top face is ``z = 0``. Gravity is off: the
-Panda's own controller compensates it, and the peg's weight is negligible against
-the contact forces of position control. The world is built once; every reset restores
-its saved initial state (positions, velocities and contact points) before placing
-the peg, so an episode depends only on its initial state, never on the episodes
-before it (tested).
+docs/simulation.md describes the cell, both control modes, the force limit, what
+counts as a success, the wrench, the perception errors and the validation figures.
+The class docstring of :class:`PegInHoleEnv` is the reference for its interface.
 """
 
 from __future__ import annotations
 
+import math
 import tempfile
 from pathlib import Path
 from typing import Any, ClassVar
@@ -44,27 +16,42 @@ import gymnasium as gym
 import numpy as np
 import pybullet as pb
 import pybullet_data
-from scipy.spatial.transform import Rotation
 
-from peginhole.config import ControlParams, PartsParams, SimParams, TaskSpaceParams
-from peginhole.control.actions import apply_action, clip_action
-from peginhole.maths import se3
+from peginhole.config import ControlParams, SimParams, SuccessParams, TaskSpaceParams
+from peginhole.control.actions import clip_action
 from peginhole.sim.assets import write_assets
-from peginhole.task_space import peg_pose, policy_state, sample_task_space, tilt_of
+from peginhole.task_space import peg_pose, sample_task_space
 
-FAILURE_REASONS = ("timeout", "jam", "IK failure", "out of workspace", "physics fault")
+FAILURE_REASONS = ("timeout", "jam", "force limit", "IK failure", "out of workspace",
+                   "physics fault")
+EPISODE_FIELDS: dict[str, str] = {
+    "success": "success",
+    "steps": "steps",
+    "final_depth_m": "depth_m",
+    "final_lateral_m": "lateral_error_m",
+    "final_tilt_rad": "tilt_rad",
+    "peak_force_n": "peak_force_n",
+    "peak_filtered_force_n": "peak_filtered_force_n",
+    "mean_contact_force_n": "mean_contact_force_n",
+    "contact_steps": "contact_steps",
+    "max_penetration_m": "max_penetration_m",
+    "failure_reason": "failure_reason",
+}
+"""Per-episode record column: the ``info`` key it is copied from at the episode's last step."""
+
 ROBOT_BASE = (-0.5, 0.0, 0.0)
 HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)
 TOOL_LINK = 11
-ARM_JOINTS = tuple(range(7))
+ARM_JOINTS = (0, 1, 2, 3, 4, 5, 6)
 FINGER_JOINTS = (9, 10)
+MOVABLE_JOINTS = (*ARM_JOINTS, *FINGER_JOINTS)
+"""PyBullet's Jacobian, mass matrix and inverse dynamics want every movable joint."""
 TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
-JAM_MIN_DEPTH_M = 0.001
-JAM_WINDOW = 10
 JAM_PROGRESS_M = 1e-4
 CONSTRAINT_FORCE_N = 1e5
-RAMP_FRACTION = 0.75
-"""Share of a control step over which the joint targets are interpolated."""
+_ZERO3 = (0.0, 0.0, 0.0)
+_ZERO6 = (0.0,) * 6
+_ZERO9 = (0.0,) * 9
 
 
 def _as_params(cls: type, value: Any) -> Any:
@@ -75,8 +62,132 @@ def _as_params(cls: type, value: Any) -> Any:
     return cls(**value)
 
 
-class PegInHoleEnv(gym.Env):
-    """Peg-in-hole insertion with a position-controlled Franka Panda (see module doc).
+def _quat_to_matrix(q: Any) -> np.ndarray:
+    """Rotation matrix ``(3, 3)`` of a unit quaternion (x, y, z, w)."""
+    return np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
+
+
+def _matrix_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w), ``w >= 0``, of a rotation matrix (Shepperd's method)."""
+    m = R.tolist()
+    t = m[0][0] + m[1][1] + m[2][2]
+    if t > 0.0:
+        s = 2.0 * math.sqrt(1.0 + t)
+        q = ((m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, 0.25 * s)
+    elif m[0][0] > m[1][1] and m[0][0] > m[2][2]:
+        s = 2.0 * math.sqrt(1.0 + m[0][0] - m[1][1] - m[2][2])
+        q = (0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s, (m[2][1] - m[1][2]) / s)
+    elif m[1][1] > m[2][2]:
+        s = 2.0 * math.sqrt(1.0 + m[1][1] - m[0][0] - m[2][2])
+        q = ((m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s, (m[0][2] - m[2][0]) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2][2] - m[0][0] - m[1][1])
+        q = ((m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s, (m[1][0] - m[0][1]) / s)
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    n = -n if q[3] < 0.0 else n
+    return q[0] / n, q[1] / n, q[2] / n, q[3] / n
+
+
+def _rotvec_to_quat(r: Any) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of the rotation vector ``r`` (rad)."""
+    x, y, z = float(r[0]), float(r[1]), float(r[2])
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle < 1e-12:
+        return 0.5 * x, 0.5 * y, 0.5 * z, 1.0
+    f = math.sin(0.5 * angle) / angle
+    return f * x, f * y, f * z, math.cos(0.5 * angle)
+
+
+def _quat_mul(a: Any, b: Any) -> tuple[float, float, float, float]:
+    """Hamilton product ``a ⊗ b`` of quaternions (x, y, z, w)."""
+    x1, y1, z1, w1 = a
+    x2, y2, z2, w2 = b
+    return (w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2)
+
+
+def _rotvec_between(qd: Any, q: Any) -> tuple[float, float, float]:
+    """Rotation vector of ``qd ⊗ q̄`` (both x, y, z, w): the rotation taking ``q`` to ``qd``."""
+    x, y, z, w = _quat_mul(qd, (-q[0], -q[1], -q[2], q[3]))
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return 2.0 * x, 2.0 * y, 2.0 * z
+    f = 2.0 * math.atan2(s, w) / s
+    return f * x, f * y, f * z
+
+
+def _rot(axis_azimuth: float, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` about the horizontal axis at ``axis_azimuth``, ``(3, 3)``."""
+    return _quat_to_matrix(_rotvec_to_quat(
+        (angle * math.cos(axis_azimuth), angle * math.sin(axis_azimuth), 0.0)))
+
+
+class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Peg-in-hole insertion with a Franka Panda under impedance or position control.
+
+    Frames. H is the true hole frame (origin at the centre of the mouth, z out of the
+    hole) and the world frame: the block's top face is ``z = 0``. The robot believes
+    the hole is at Ĥ = H·E, where E is the per-episode hole-pose error (identity by
+    default). The robot's belief of the peg tip is the tool centre (link 11) from
+    forward kinematics through the nominal grasp (tip ``sim.grasp_offset_m`` ahead
+    along the tool's z axis, same orientation); the true peg, offset and tilted in the
+    gripper by the optional grasp error, is what collides with the block.
+
+    Observation
+        ``obs_mode="pose"``: the believed tip pose in Ĥ, tip position (m) and
+        quaternion (x, y, z, w), ``w >= 0``, with per-step Gaussian noise
+        (``state_noise_pos_m`` per axis, ``state_noise_rot_rad`` per axis of a
+        rotation vector applied on the left): ``Box(-inf, inf, (7,), float32)``.
+        ``obs_mode="pose_wrench"`` appends the control step's mean peg-hole contact
+        wrench (force on the peg, N, and torque about the believed tip, N·m) expressed
+        in Ĥ: ``(13,)``; zero at reset.
+    Action
+        ``(Δp, Δr)`` in Ĥ: tip displacement (m) and rotation vector about the tip
+        (rad), ``R_next = Exp(Δr) R_now``, clipped to ``control.max_step_m`` and
+        ``control.max_step_rad`` (the action space's bounds). The set-point is the
+        believed tip pose (forward kinematics, noise-free) plus the clipped action,
+        never the simulated peg body, converted to a tool-centre set-point through the
+        nominal grasp. ``sim.controller="impedance"``: a Cartesian impedance law at the
+        tool centre at every physics step, the set-point ramped from the measured pose
+        over the first ``sim.ramp_fraction`` of the ``sim.substeps`` physics steps.
+        ``"position"``: IK for the tool-centre set-point, joint position control, the
+        joint targets ramped the same way.
+    Reset
+        ``options["initial_state"]`` (7 numbers, as the observation) is the commanded
+        start pose in Ĥ: the arm is placed so that the believed tip is there (the true
+        peg differs by the hole and grasp errors). Without it a start pose is drawn
+        from ``task_space``. Every random draw (hole error directions, grasp error
+        directions, start pose, state noise) comes from ``self.np_random``:
+        ``reset(seed=k)`` fixes the episode.
+    Episode end
+        terminated on success, a physics fault (non-finite pose or contact penetration
+        above ``sim.fault_penetration_m``), a force limit (the control step's mean
+        contact force above ``sim.force_limit_n``), leaving the workspace (tip more than
+        ``sim.workspace_lateral_m`` off axis, higher than ``sim.workspace_height_m``, or
+        lower than ``sim.workspace_below_bottom_m`` below the bore's bottom) or an IK
+        failure (no contact and the believed tip more than ``sim.ik_error_m`` from its
+        set-point at the end of the step, either mode); truncated as a jam after
+        ``sim.jam_steps`` steps in contact without getting 0.1 mm deeper than the
+        deepest point so far, or as a timeout after ``sim.max_steps`` steps.
+        Success: the true tip within ``success.depth_tolerance_m`` of the full depth,
+        within the radial clearance plus ``success.lateral_margin_m`` of the hole axis,
+        no contact penetration above ``success.max_penetration_m`` during the episode
+        and no force limit.
+    Reward
+        1 on the step that succeeds, 0 otherwise.
+    Info
+        True quantities in H, every step: ``depth_m`` (tip below the mouth, negative
+        above), ``lateral_error_m``, ``tilt_rad``, ``wrench`` (6 floats: the control
+        step's mean contact force on the peg, N, and torque about the true tip, N·m, in
+        H; zeros at reset), ``contact_force_n`` (its force magnitude: the filtered force
+        the limit is judged on). Per episode so far: ``steps``, ``peak_force_n`` (largest
+        single-physics-step total contact force), ``peak_filtered_force_n``,
+        ``mean_contact_force_n`` (mean of ``contact_force_n`` over steps in contact),
+        ``contact_steps``, ``max_penetration_m``, ``success`` and ``failure_reason``
+        (None or one of :data:`FAILURE_REASONS`). :data:`EPISODE_FIELDS` names the keys
+        a per-episode record copies.
 
     Parameters
     ----------
@@ -85,43 +196,86 @@ class PegInHoleEnv(gym.Env):
     peg_length : length of the peg, m.
     sim : :class:`SimParams` or a dict of its fields.
     control : :class:`ControlParams` or a dict of its fields.
-    task_space : :class:`TaskSpaceParams` for initial states drawn when ``reset`` gets
-        no ``initial_state``.
+    task_space : :class:`TaskSpaceParams` for start poses drawn when ``reset`` gets no
+        ``initial_state``.
+    success : :class:`SuccessParams` or a dict of its fields.
+    obs_mode : ``"pose"`` or ``"pose_wrench"``; None takes ``sim.obs_mode``.
+    hole_lateral_error_m, hole_tilt_error_rad : magnitudes of the hole-pose error E per
+        episode: Ĥ's origin is this far from H's in H's xy plane at a random azimuth,
+        and Ĥ is tilted by this angle about a random horizontal axis through it.
+    state_noise_pos_m, state_noise_rot_rad : standard deviations of the per-step
+        observation noise.
+    grasp_lateral_error_m, grasp_tilt_error_rad : magnitudes of the grasp error per
+        episode: the peg is offset by this much in the tool's xy plane at a random
+        azimuth and tilted by this angle about a random axis of that plane through the
+        tool centre (so the tilt also moves the tip sideways).
     render_mode : None or ``"rgb_array"`` (headless tiny renderer).
+
+    Gravity is off: the Panda's own controller compensates the arm and its payload
+    (the peg's weight, 0.5 N, is small against contact forces). The world is built once;
+    every reset restores its saved initial state (positions, velocities and contact
+    points) before placing the arm, so an episode depends only on its seed and start
+    pose, never on the episodes before it (tested).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, peg_diameter: float = 0.02, clearance: float = 0.0004,
-                 depth: float = 0.012, peg_length: float = 0.06, sim: Any = None,
-                 control: Any = None, task_space: Any = None,
+                 depth: float = 0.012, peg_length: float = 0.06,
+                 sim: SimParams | dict[str, Any] | None = None,
+                 control: ControlParams | dict[str, Any] | None = None,
+                 task_space: TaskSpaceParams | dict[str, Any] | None = None,
+                 success: SuccessParams | dict[str, Any] | None = None,
+                 obs_mode: str | None = None,
+                 hole_lateral_error_m: float = 0.0, hole_tilt_error_rad: float = 0.0,
+                 state_noise_pos_m: float = 0.0, state_noise_rot_rad: float = 0.0,
+                 grasp_lateral_error_m: float = 0.0, grasp_tilt_error_rad: float = 0.0,
                  render_mode: str | None = None):
         super().__init__()
         self.peg_radius = 0.5 * peg_diameter
         self.hole_radius = 0.5 * (peg_diameter + clearance)
         self.depth = depth
         self.peg_length = peg_length
-        self.sim = _as_params(SimParams, sim)
-        self.control = _as_params(ControlParams, control)
-        self.task_space = _as_params(TaskSpaceParams, task_space)
-        self.parts = PartsParams(peg_diameter_m=peg_diameter, clearance_m=max(clearance, 1e-9),
-                                 depth_m=depth, peg_length_m=peg_length)
+        self.sim: SimParams = _as_params(SimParams, sim)
+        self.control: ControlParams = _as_params(ControlParams, control)
+        self.task_space: TaskSpaceParams = _as_params(TaskSpaceParams, task_space)
+        self.success: SuccessParams = _as_params(SuccessParams, success)
+        self.obs_mode = self.sim.obs_mode if obs_mode is None else obs_mode
+        if self.obs_mode not in ("pose", "pose_wrench"):
+            raise ValueError(f"obs_mode: expected 'pose' or 'pose_wrench', found {obs_mode!r}")
+        errors = {"hole_lateral_error_m": hole_lateral_error_m,
+                  "hole_tilt_error_rad": hole_tilt_error_rad,
+                  "state_noise_pos_m": state_noise_pos_m,
+                  "state_noise_rot_rad": state_noise_rot_rad,
+                  "grasp_lateral_error_m": grasp_lateral_error_m,
+                  "grasp_tilt_error_rad": grasp_tilt_error_rad}
+        for key, value in errors.items():
+            if not (math.isfinite(value) and 0.0 <= value < 1.0):
+                raise ValueError(f"{key}: expected a magnitude in [0, 1), found {value!r}")
+        self.errors = errors
         self.render_mode = render_mode
         limits = np.array([self.control.max_step_m] * 3 + [self.control.max_step_rad] * 3,
                           dtype=np.float32)
         self.action_space = gym.spaces.Box(-limits, limits, dtype=np.float32)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (7,), dtype=np.float32)
+        n_obs = 7 if self.obs_mode == "pose" else 13
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self._assets = tempfile.TemporaryDirectory(prefix="peginhole-")
         self._hole_urdf, self._peg_urdf = write_assets(
-            Path(self._assets.name), self.hole_radius, depth, self.peg_radius, peg_length)
+            Path(self._assets.name), self.hole_radius, depth, self.peg_radius, peg_length,
+            self.sim.hole_segments)
         self._client = pb.connect(pb.DIRECT)
         self._world: int | None = None
         self._constraint = -1
-        self._steps = 0
-        self._peak_force = 0.0
-        self._max_penetration = 0.0
-        self._history: list[float] = []
-        self._deepest, self._stalled = 0.0, 0
+        self._impedance = self.sim.controller == "impedance"
+        s = self.sim
+        self._ramp = max(1, round(s.ramp_fraction * s.substeps))
+        stiffness = np.array([s.stiffness_pos_n_per_m] * 3 + [s.stiffness_rot_nm_per_rad] * 3)
+        inertia = np.array([s.inertia_pos_kg] * 3 + [s.inertia_rot_kgm2] * 3)
+        # F = Λ M0⁻¹ [K e − D (v − v_d)], D = 2ζ sqrt(K M0): M0⁻¹ folded into the gains
+        self._k_gain = stiffness / inertia
+        self._d_gain = 2.0 * s.damping_ratio * np.sqrt(stiffness * inertia) / inertia
+        self._torque_limit = np.array(TORQUE_LIMITS) * s.torque_scale
+        self._reset_episode_state()
 
     # ---- world ----
 
@@ -132,7 +286,8 @@ class PegInHoleEnv(gym.Env):
         pb.setPhysicsEngineParameter(
             fixedTimeStep=self.sim.time_step_s, numSolverIterations=self.sim.solver_iterations,
             contactBreakingThreshold=self.sim.contact_breaking_threshold_m,
-            contactERP=self.sim.contact_erp, physicsClientId=c)
+            contactERP=self.sim.contact_erp, contactSlop=self.sim.contact_slop_m,
+            physicsClientId=c)
         self._hole = pb.loadURDF(str(self._hole_urdf), useFixedBase=True, physicsClientId=c)
         self._peg = pb.loadURDF(str(self._peg_urdf), basePosition=[0.0, 0.0, 0.3],
                                 flags=pb.URDF_USE_IMPLICIT_CYLINDER, physicsClientId=c)
@@ -144,80 +299,247 @@ class PegInHoleEnv(gym.Env):
         for link in range(-1, pb.getNumJoints(self._robot, physicsClientId=c)):
             pb.setCollisionFilterPair(self._robot, self._peg, link, -1, 0, physicsClientId=c)
 
-    def _tool_target(self, R: np.ndarray, p: np.ndarray) -> tuple[list[float], list[float]]:
-        """Tool-centre pose (position, xyzw quaternion) holding the tip at ``(R, p)``."""
-        tool = p - R[:, 2] * self.sim.grasp_offset_m
-        return tool.tolist(), Rotation.from_matrix(R).as_quat().tolist()
+    def _tool_target(self, R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, tuple]:
+        """Tool-centre pose (position, xyzw quaternion) whose believed tip is ``(R, p)`` in H."""
+        return p - R[:, 2] * self.sim.grasp_offset_m, _matrix_to_quat(R)
 
-    def _ik(self, R: np.ndarray, p: np.ndarray) -> np.ndarray:
-        pos, quat = self._tool_target(R, p)
+    def _ik(self, pos: np.ndarray, quat: tuple) -> np.ndarray:
         q = pb.calculateInverseKinematics(
-            self._robot, TOOL_LINK, pos, quat, maxNumIterations=self.sim.ik_iterations,
-            residualThreshold=self.sim.ik_residual, physicsClientId=self._client)
+            self._robot, TOOL_LINK, pos.tolist(), quat,
+            maxNumIterations=self.sim.ik_iterations, residualThreshold=self.sim.ik_residual,
+            physicsClientId=self._client)
         return np.asarray(q[:7])
 
     def _place(self, R: np.ndarray, p: np.ndarray) -> None:
-        """Teleport the arm so that the peg tip sits at ``(R, p)``; attach the peg."""
+        """Teleport the arm so that the believed tip sits at ``(R, p)`` in H; attach the peg."""
         c = self._client
         for j, q in zip(ARM_JOINTS, HOME, strict=True):
             pb.resetJointState(self._robot, j, q, physicsClientId=c)
         for j in FINGER_JOINTS:
             pb.resetJointState(self._robot, j, 0.01, physicsClientId=c)
+        pos, quat = self._tool_target(R, p)
         for _ in range(5):  # IK seeded from the last solution converges to microns
-            for j, q in zip(ARM_JOINTS, self._ik(R, p), strict=True):
+            for j, q in zip(ARM_JOINTS, self._ik(pos, quat), strict=True):
                 pb.resetJointState(self._robot, j, q, physicsClientId=c)
         tool = pb.getLinkState(self._robot, TOOL_LINK, computeForwardKinematics=True,
                                physicsClientId=c)
-        R_tool = Rotation.from_quat(tool[5]).as_matrix()
-        tip = np.asarray(tool[4]) + R_tool[:, 2] * self.sim.grasp_offset_m
-        pb.resetBasePositionAndOrientation(self._peg, tip.tolist(), tool[5], physicsClientId=c)
-        cid = pb.createConstraint(self._robot, TOOL_LINK, self._peg, -1, pb.JOINT_FIXED,
-                                  [0, 0, 0], [0, 0, self.sim.grasp_offset_m], [0, 0, 0],
-                                  physicsClientId=c)
+        R_tool = _quat_to_matrix(tool[5])
+        R_peg = R_tool @ self._grasp_R
+        tip = np.asarray(tool[4]) + R_tool @ self._grasp_p
+        pb.resetBasePositionAndOrientation(self._peg, tip.tolist(), _matrix_to_quat(R_peg),
+                                           physicsClientId=c)
+        pb.resetBaseVelocity(self._peg, _ZERO3, _ZERO3, physicsClientId=c)
+        cid = pb.createConstraint(
+            self._robot, TOOL_LINK, self._peg, -1, pb.JOINT_FIXED, _ZERO3,
+            self._grasp_p.tolist(), _ZERO3,
+            parentFrameOrientation=_matrix_to_quat(self._grasp_R),
+            physicsClientId=c)
         pb.changeConstraint(cid, maxForce=CONSTRAINT_FORCE_N, physicsClientId=c)
         self._constraint = cid
-        self._command(self._joints())
+        self._posture = self._joints()
+        if self._impedance:  # the default velocity motors would hold the arm
+            pb.setJointMotorControlArray(self._robot, ARM_JOINTS, pb.VELOCITY_CONTROL,
+                                         targetVelocities=[0.0] * 7, forces=[0.0] * 7,
+                                         physicsClientId=c)
+        else:
+            self._command(self._posture)
 
     def _joints(self) -> np.ndarray:
-        return np.array([s[0] for s in pb.getJointStates(self._robot, list(ARM_JOINTS),
+        return np.array([s[0] for s in pb.getJointStates(self._robot, ARM_JOINTS,
                                                           physicsClientId=self._client)])
 
     def _command(self, q: np.ndarray) -> None:
         pb.setJointMotorControlArray(
-            self._robot, list(ARM_JOINTS), pb.POSITION_CONTROL, targetPositions=q.tolist(),
-            positionGains=[self.sim.position_gain] * 7,
-            forces=[f * self.sim.torque_scale for f in TORQUE_LIMITS],
+            self._robot, ARM_JOINTS, pb.POSITION_CONTROL, targetPositions=q.tolist(),
+            positionGains=[self.sim.position_gain] * 7, forces=self._torque_limit.tolist(),
             physicsClientId=self._client)
 
     def peg_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """Current peg pose in H: rotation ``(3, 3)`` and tip ``(3,)`` in m."""
+        """True peg pose in H: rotation ``(3, 3)`` and tip ``(3,)`` in m."""
         pos, quat = pb.getBasePositionAndOrientation(self._peg, physicsClientId=self._client)
-        return Rotation.from_quat(quat).as_matrix(), np.asarray(pos)
+        return _quat_to_matrix(quat), np.asarray(pos)
 
-    def contact(self) -> tuple[float, float]:
-        """Total normal force (N) and deepest penetration (m, >= 0) of peg-hole contacts."""
+    def believed_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's belief of the tip in H (forward kinematics, nominal grasp)."""
+        tool = pb.getLinkState(self._robot, TOOL_LINK, computeForwardKinematics=True,
+                               physicsClientId=self._client)
+        R = _quat_to_matrix(tool[5])
+        return R, np.asarray(tool[4]) + R[:, 2] * self.sim.grasp_offset_m
+
+    # ---- control: one control step of physics ----
+
+    def _run_position(self, pos: np.ndarray, quat: np.ndarray) -> list[tuple]:
+        q_target = self._ik(pos, quat)
+        q_start = self._joints()
+        c, contacts = self._client, []
+        for k in range(self.sim.substeps):
+            # joint targets move along the joint-space segment: for a millimetre step it is
+            # a straight tip path; one jump to the final target swings the tip sideways
+            self._command(q_start + min(1.0, (k + 1) / self._ramp) * (q_target - q_start))
+            pb.stepSimulation(physicsClientId=c)
+            self._collect(k, contacts)
+        return contacts
+
+    def _run_impedance(self, pos: np.ndarray, quat: tuple) -> list[tuple]:
+        """``F = Λ M0⁻¹ [K e − D (v − v_d)]`` at the tool centre, every physics step.
+
+        At the first physics step of the control step: the Jacobian J, the mass matrix
+        M, ``Λ = (J M⁻¹ Jᵀ)⁻¹`` and the null-space projector ``I − Jᵀ (J Jᵀ)⁻¹ J``; they
+        are held for the control step (a millimetre, docs/simulation.md: the same
+        trajectories to within a micrometre). At every physics step: the measured tool
+        pose and velocity, the set-point error ``e`` (position, rotation vector), the
+        Coriolis torques by inverse dynamics, and
+        ``τ = Jᵀ F + c(q, q̇) + N (k_n (q_0 − q) − d_n q̇)`` clipped to the torque limits.
+        The set-point moves linearly from the measured pose to the target over
+        ``self._ramp`` physics steps (the orientation along the geodesic), with the
+        matching feed-forward velocity ``v_d``, then holds.
+        """
+        c, r, s = self._client, self._robot, self.sim
+        n_ramp = self._ramp
+        joints = pb.getJointStates(r, MOVABLE_JOINTS, physicsClientId=c)
+        q9 = [j[0] for j in joints]
+        tool = pb.getLinkState(r, TOOL_LINK, computeForwardKinematics=1, physicsClientId=c)
+        J = np.array(pb.calculateJacobian(r, TOOL_LINK, _ZERO3, q9, _ZERO9, _ZERO9,
+                                          physicsClientId=c)).reshape(6, 9)[:, :7]
+        M = np.array(pb.calculateMassMatrix(r, q9, physicsClientId=c))[:7, :7]
+        lam = np.linalg.inv(J @ np.linalg.solve(M, J.T))
+        null = np.eye(7) - J.T @ np.linalg.solve(J @ J.T, J)
+        A = J.T @ lam  # (7, 6): τ = A (k e − d (v − v_d)) + ...
+        kn, dn = s.null_stiffness_nm_per_rad, s.null_damping_nms_per_rad
+        # τ = G [e; v − v_d; q; q̇] + g0 with the gains folded in
+        G = np.concatenate([A * self._k_gain, -A * self._d_gain, -kn * null, -dn * null], axis=1)
+        g0 = kn * (null @ self._posture)
+        p0, q0 = tool[4], tool[5]
+        dp = (pos[0] - p0[0], pos[1] - p0[1], pos[2] - p0[2])
+        dr = _rotvec_between(quat, q0)
+        rate = 1.0 / (n_ramp * s.time_step_s)
+        v_ramp = (dp[0] * rate, dp[1] * rate, dp[2] * rate, dr[0] * rate, dr[1] * rate,
+                  dr[2] * rate)
+        lim = self._torque_limit
+        contacts: list[tuple] = []
+        x = np.empty(26)
+        for k in range(s.substeps):
+            f = min(1.0, (k + 1) / n_ramp)
+            qd = _quat_mul(_rotvec_to_quat((f * dr[0], f * dr[1], f * dr[2])), q0)
+            vd = v_ramp if k < n_ramp else _ZERO6
+            if k:
+                joints = pb.getJointStates(r, MOVABLE_JOINTS, physicsClientId=c)
+                q9 = [j[0] for j in joints]
+            dq9 = [j[1] for j in joints]
+            ls = pb.getLinkState(r, TOOL_LINK, computeLinkVelocity=1,
+                                 computeForwardKinematics=1, physicsClientId=c)
+            pt, v, w = ls[4], ls[6], ls[7]
+            ex, ey, ez = _rotvec_between(qd, ls[5])
+            x[:] = (p0[0] + f * dp[0] - pt[0], p0[1] + f * dp[1] - pt[1],
+                    p0[2] + f * dp[2] - pt[2], ex, ey, ez,
+                    v[0] - vd[0], v[1] - vd[1], v[2] - vd[2], w[0] - vd[3], w[1] - vd[4],
+                    w[2] - vd[5], *q9[:7], *dq9[:7])
+            bias = pb.calculateInverseDynamics(r, q9, dq9, _ZERO9, physicsClientId=c)
+            tau = G @ x + g0 + bias[:7]
+            pb.setJointMotorControlArray(r, ARM_JOINTS, pb.TORQUE_CONTROL,
+                                         forces=np.clip(tau, -lim, lim).tolist(),
+                                         physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+            self._collect(k, contacts)
+        return contacts
+
+    def _collect(self, k: int, contacts: list[tuple]) -> None:
+        """Append this physics step's peg-hole contacts (with the true tip) to ``contacts``."""
         points = pb.getContactPoints(self._peg, self._hole, physicsClientId=self._client)
-        if not points:
-            return 0.0, 0.0
-        return float(sum(pt[9] for pt in points)), float(max(0.0, -min(pt[8] for pt in points)))
+        if points:
+            tip = pb.getBasePositionAndOrientation(self._peg, physicsClientId=self._client)[0]
+            contacts.extend((k, tip, pt) for pt in points)
+
+    def _contact_summary(self, contacts: list[tuple]) -> tuple[np.ndarray, float, float, bool]:
+        """Step-mean wrench about the true tip in H, raw peak force, penetration, in contact.
+
+        Each contact point contributes the force on the peg: the normal force along the
+        normal on the block (pointing at the peg) and both friction components.
+        """
+        if not contacts:
+            return np.zeros(6), 0.0, 0.0, False
+        # columns: 0 physics step, 1-3 point on the peg, 4-6 true tip, 7-9 normal on the
+        # block (towards the peg), 10 distance, 11 normal force, 12 friction 1, 13-15 its
+        # direction, 16 friction 2, 17-19 its direction
+        rows = np.array([(k, *pt[5], *tip, *pt[7], pt[8], pt[9], pt[10], *pt[11], pt[12],
+                          *pt[13]) for k, tip, pt in contacts])
+        # PyBullet reports the friction along its directions as acting on the block (checked:
+        # a peg sliding in +y gets a +y reading), so it enters the peg's force negated
+        f = (rows[:, 11:12] * rows[:, 7:10] - rows[:, 12:13] * rows[:, 13:16]
+             - rows[:, 16:17] * rows[:, 17:20])  # (n, 3) force on the peg
+        torque = np.cross(rows[:, 1:4] - rows[:, 4:7], f)
+        per_step = np.zeros((self.sim.substeps, 6))
+        np.add.at(per_step, rows[:, 0].astype(int), np.concatenate([f, torque], axis=1))
+        wrench = per_step.mean(axis=0)
+        peak = float(np.sqrt((per_step[:, :3] ** 2).sum(axis=1)).max())
+        penetration = float(max(0.0, -rows[:, 10].min()))
+        touching = bool(rows[:, 11].max() > 0.0)
+        return wrench, peak, penetration, touching
 
     # ---- gymnasium API ----
 
     def _observation(self) -> np.ndarray:
-        R, p = self.peg_pose()
-        return policy_state(R[None], p[None])[0].astype(np.float32)
+        R, p = self.believed_pose()
+        R_e, p_e = self._hole_R, self._hole_p
+        R_o, p_o = R_e.T @ R, R_e.T @ (p - p_e)  # believed tip in Ĥ
+        noise = self.np_random.standard_normal(6)
+        p_o = p_o + self.errors["state_noise_pos_m"] * noise[:3]
+        R_o = _quat_to_matrix(_rotvec_to_quat(self.errors["state_noise_rot_rad"] * noise[3:])) @ R_o
+        obs = np.concatenate([p_o, _matrix_to_quat(R_o)])
+        if self.obs_mode == "pose_wrench":
+            _, tip = self.peg_pose()
+            force, torque = self._wrench[:3], self._wrench[3:]
+            torque_b = torque + np.cross(tip - p, force)  # about the believed tip
+            obs = np.concatenate([obs, R_e.T @ force, R_e.T @ torque_b])
+        return obs.astype(np.float32)
 
     def _info(self, failure: str | None = None) -> dict[str, Any]:
         R, p = self.peg_pose()
+        lateral = float(np.hypot(p[0], p[1]))
         depth = float(-p[2])
-        return {"depth": depth, "lateral_error": float(np.hypot(p[0], p[1])),
-                "tilt": float(tilt_of(R[None])[0]), "peak_force": self._peak_force,
-                "max_penetration": self._max_penetration,
-                "success": bool(depth >= self.depth - self.sim.success_tolerance_m),
-                "failure_reason": failure}
+        return {"depth_m": depth, "lateral_error_m": lateral,
+                "tilt_rad": math.acos(min(1.0, max(-1.0, -R[2, 2]))),
+                "wrench": self._wrench.copy(),
+                "contact_force_n": self._filtered, "steps": self._steps,
+                "peak_force_n": self._peak_force, "peak_filtered_force_n": self._peak_filtered,
+                "mean_contact_force_n": (self._contact_force_sum / self._contact_steps
+                                         if self._contact_steps else 0.0),
+                "contact_steps": self._contact_steps,
+                "max_penetration_m": self._max_penetration,
+                "success": self._succeeded(depth, lateral), "failure_reason": failure}
+
+    def _succeeded(self, depth: float, lateral: float) -> bool:
+        ok = self.success
+        return bool(depth >= self.depth - ok.depth_tolerance_m
+                    and lateral <= self.hole_radius - self.peg_radius + ok.lateral_margin_m
+                    and self._max_penetration <= ok.max_penetration_m
+                    and not self._force_limited)
+
+    def _reset_episode_state(self) -> None:
+        self._steps = 0
+        self._wrench = np.zeros(6)
+        self._filtered = 0.0
+        self._peak_force = self._peak_filtered = 0.0
+        self._contact_force_sum, self._contact_steps = 0.0, 0
+        self._max_penetration = 0.0
+        self._force_limited = False
+        self._deepest, self._stalled = 0.0, 0
+
+    def _draw_errors(self) -> None:
+        """Per-episode hole-pose and grasp errors; the four directions are always drawn."""
+        e = self.errors
+        hole_az, hole_axis, grasp_az, grasp_axis = self.np_random.uniform(0.0, 2 * np.pi, 4)
+        self._hole_R = _rot(hole_axis, e["hole_tilt_error_rad"])
+        self._hole_p = e["hole_lateral_error_m"] * np.array(
+            [math.cos(hole_az), math.sin(hole_az), 0.0])
+        self._grasp_R = _rot(grasp_axis, e["grasp_tilt_error_rad"])
+        self._grasp_p = (e["grasp_lateral_error_m"] * np.array(
+            [math.cos(grasp_az), math.sin(grasp_az), 0.0])
+            + self._grasp_R @ np.array([0.0, 0.0, self.sim.grasp_offset_m]))
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self._draw_errors()
         state = (options or {}).get("initial_state")
         if state is None:
             R, p = peg_pose(sample_task_space(self.np_random, 1, self.task_space))
@@ -227,7 +549,8 @@ class PegInHoleEnv(gym.Env):
             if state.shape != (7,) or not np.all(np.isfinite(state)):
                 raise ValueError(f"options['initial_state']: expected 7 finite numbers "
                                  f"(tip x, y, z in m, quaternion x, y, z, w), found {state!r}")
-            R, p = se3.quat_to_matrix(state[None, 3:])[0], state[:3]
+            R, p = _quat_to_matrix(state[3:] / np.linalg.norm(state[3:])), state[:3]
+        R, p = self._hole_R @ R, self._hole_R @ p + self._hole_p  # from Ĥ to H
         if self._world is None:
             self._build_world()
             self._world = pb.saveState(physicsClientId=self._client)
@@ -235,60 +558,58 @@ class PegInHoleEnv(gym.Env):
             pb.removeConstraint(self._constraint, physicsClientId=self._client)
             pb.restoreState(self._world, physicsClientId=self._client)
         self._place(R, p)
-        self._steps = 0
-        self._peak_force = 0.0
-        self._max_penetration = 0.0
-        self._history = [float(p[2])]
-        self._deepest, self._stalled = float(p[2]), 0
+        self._reset_episode_state()
+        self._deepest = float(self.peg_pose()[1][2])
         return self._observation(), self._info()
 
     def step(self, action):
-        a = clip_action(np.asarray(action, dtype=float).reshape(1, 6), self.control)
-        R, p = self.peg_pose()
-        R_t, p_t = apply_action(R[None], p[None], a)
-        q_target = self._ik(R_t[0], p_t[0])
-        q_start = self._joints()
-        ramp = max(1, round(RAMP_FRACTION * self.sim.substeps))
-        penetration, fault = 0.0, False
-        for k in range(self.sim.substeps):
-            # joint targets move along the joint-space segment: for a millimetre step it is
-            # a straight tip path; one jump to the final target swings the tip sideways by
-            # about half a millimetre mid-step
-            self._command(q_start + min(1.0, (k + 1) / ramp) * (q_target - q_start))
-            pb.stepSimulation(physicsClientId=self._client)
-            force, pen = self.contact()
-            self._peak_force = max(self._peak_force, force)
-            penetration = max(penetration, pen)
+        a = clip_action(np.asarray(action, dtype=float).reshape(1, 6), self.control)[0]
+        R, p = self.believed_pose()
+        R_e = self._hole_R
+        R_t = _quat_to_matrix(_rotvec_to_quat(R_e @ a[3:])) @ R  # the action is in Ĥ
+        p_t = p + R_e @ a[:3]
+        pos, quat = self._tool_target(R_t, p_t)
+        if self._impedance:
+            contacts = self._run_impedance(pos, quat)
+        else:
+            contacts = self._run_position(pos, quat)
+        self._wrench, peak, penetration, touching = self._contact_summary(contacts)
         self._steps += 1
+        self._filtered = float(np.linalg.norm(self._wrench[:3]))
+        self._peak_force = max(self._peak_force, peak)
+        self._peak_filtered = max(self._peak_filtered, self._filtered)
         self._max_penetration = max(self._max_penetration, penetration)
+        if touching:
+            self._contact_steps += 1
+            self._contact_force_sum += self._filtered
+        self._force_limited = self._filtered > self.sim.force_limit_n
         R1, p1 = self.peg_pose()
-        self._history.append(float(p1[2]))
         if p1[2] < self._deepest - JAM_PROGRESS_M:
             self._deepest, self._stalled = float(p1[2]), 0
-        elif force > 0.0:
+        elif touching:
             self._stalled += 1
-        fault = not (np.all(np.isfinite(p1)) and np.all(np.isfinite(R1))) or (
-            penetration > self.sim.fault_penetration_m)
-        info = self._info()
         failure = None
-        if fault:
+        if not (np.all(np.isfinite(p1)) and np.all(np.isfinite(R1))) or (
+                penetration > self.sim.fault_penetration_m):
             failure = "physics fault"
-        elif info["success"]:
-            pass
-        elif (np.hypot(p1[0], p1[1]) > self.sim.workspace_lateral_m
-              or p1[2] > self.sim.workspace_height_m):
-            failure = "out of workspace"
-        elif penetration == 0.0 and (np.linalg.norm(p1 - p_t[0]) > self.sim.ik_error_m):
-            failure = "IK failure"
+        elif self._force_limited:
+            failure = "force limit"
+        info = self._info(failure)
+        if failure is None and not info["success"]:
+            if (np.hypot(p1[0], p1[1]) > self.sim.workspace_lateral_m
+                    or p1[2] > self.sim.workspace_height_m
+                    or p1[2] < -self.depth - self.sim.workspace_below_bottom_m):
+                failure = "out of workspace"
+            elif not touching and (np.linalg.norm(self.believed_pose()[1] - p_t)
+                                   > self.sim.ik_error_m):
+                failure = "IK failure"
         terminated = info["success"] or failure is not None
-        jammed = not terminated and self._stalled >= self.sim.jam_steps
-        truncated = not terminated and (jammed or self._steps >= self.sim.max_steps)
-        if jammed:
-            failure = "jam"
-        elif truncated:
-            recent = self._history[-JAM_WINDOW:]
-            stuck = max(recent) - min(recent) < JAM_PROGRESS_M
-            failure = "jam" if (info["depth"] > JAM_MIN_DEPTH_M and stuck) else "timeout"
+        truncated = False
+        if not terminated:
+            if self._stalled >= self.sim.jam_steps:
+                truncated, failure = True, "jam"
+            elif self._steps >= self.sim.max_steps:
+                truncated, failure = True, "timeout"
         info["failure_reason"] = failure
         return self._observation(), float(info["success"]), terminated, truncated, info
 

@@ -1,9 +1,12 @@
 """Roll-out runner: evaluate a controller on K initial states across worker processes.
 
-The controller is any picklable callable from the 7-number policy state to a
-6-number action; an optional ``reset()`` is called at the start of each episode.
-Each worker owns one environment; every episode starts from a restored world, so
-the results are identical whatever the worker count (tested).
+The controller is any picklable callable from the observation to a 6-number action;
+an optional ``reset()`` is called at the start of each episode. Each worker owns one
+environment; every episode starts from a restored world and is reset with its own
+seed, derived from the evaluation's base seed and the state id
+(:func:`episode_seed`), so the per-episode perception errors and noise are the same
+for every controller on the same state id and the results are identical whatever the
+worker count (tested).
 """
 
 from __future__ import annotations
@@ -23,10 +26,11 @@ from tqdm import tqdm
 from peginhole.artifacts import atomic_files, write_table
 from peginhole.config import TaskSpaceParams
 from peginhole.seeding import rng_for
+from peginhole.sim.env import EPISODE_FIELDS
 from peginhole.task_space import peg_pose, policy_state, sample_task_space
 
-EPISODE_COLUMNS = ("state_id", "success", "steps", "final_depth_m", "final_lateral_m",
-                   "final_tilt_rad", "peak_force_n", "max_penetration_m", "failure_reason")
+EPISODE_COLUMNS = ("state_id", "episode_seed", *EPISODE_FIELDS)
+"""Per-episode record: the state id, the episode's seed, then :data:`EPISODE_FIELDS`."""
 TRAJECTORY_COLUMNS = ("state_id", "step", "px", "py", "pz", "qx", "qy", "qz", "qw")
 
 Controller = Callable[[np.ndarray], np.ndarray]
@@ -38,26 +42,33 @@ def evaluation_states(seed: int, n: int, space: TaskSpaceParams) -> np.ndarray:
     return policy_state(R, p)
 
 
+def episode_seed(seed: int, state_id: int) -> int:
+    """The reset seed of episode ``state_id`` under the evaluation's base ``seed``."""
+    return int(rng_for(seed, "episode", state_id).integers(2**63 - 1))
+
+
 def run_episode(env: Any, controller: Controller, state: np.ndarray, state_id: int,
-                trajectory: bool = False) -> tuple[dict[str, Any], list[tuple]]:
-    """One episode from ``state``; the per-episode record and optional per-step rows."""
+                seed: int, trajectory: bool = False) -> tuple[dict[str, Any], list[tuple]]:
+    """One episode from ``state`` reset with ``seed``; the record and optional per-step rows.
+
+    The record is the state id, the seed, and the last step's ``info`` values named by
+    :data:`peginhole.sim.env.EPISODE_FIELDS`. Trajectory rows hold the pose part of the
+    observation (the first 7 numbers).
+    """
     if hasattr(controller, "reset"):
         controller.reset()
-    obs, info = env.reset(options={"initial_state": state})
-    rows = [(state_id, 0, *obs.tolist())] if trajectory else []
+    obs, info = env.reset(seed=seed, options={"initial_state": state})
+    rows = [(state_id, 0, *obs[:7].tolist())] if trajectory else []
     steps = 0
     while True:
         obs, _, terminated, truncated, info = env.step(controller(obs))
         steps += 1
         if trajectory:
-            rows.append((state_id, steps, *obs.tolist()))
+            rows.append((state_id, steps, *obs[:7].tolist()))
         if terminated or truncated:
             break
-    record = {"state_id": state_id, "success": info["success"], "steps": steps,
-              "final_depth_m": info["depth"], "final_lateral_m": info["lateral_error"],
-              "final_tilt_rad": info["tilt"], "peak_force_n": info["peak_force"],
-              "max_penetration_m": info["max_penetration"],
-              "failure_reason": info["failure_reason"]}
+    record = {"state_id": state_id, "episode_seed": seed,
+              **{column: info[key] for column, key in EPISODE_FIELDS.items()}}
     return record, rows
 
 
@@ -71,22 +82,25 @@ def _init_worker(controller: Controller, env_kwargs: dict[str, Any]) -> None:
     _WORKER["controller"] = controller
 
 
-def _run_chunk(items: Sequence[tuple[int, np.ndarray]], trajectory: bool):
-    return [run_episode(_WORKER["env"], _WORKER["controller"], s, i, trajectory)
-            for i, s in items]
+def _run_chunk(items: Sequence[tuple[int, np.ndarray]], seed: int, trajectory: bool):
+    return [run_episode(_WORKER["env"], _WORKER["controller"], s, i, episode_seed(seed, i),
+                        trajectory) for i, s in items]
 
 
 def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, Any] | None = None,
              workers: int | None = None, trajectories: bool = False, progress: bool = True,
-             chunk: int = 4) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+             chunk: int = 4, seed: int = 0) -> tuple[pd.DataFrame, pd.DataFrame | None]:
     """Run one episode per initial state ``states (K, 7)``.
 
     Parameters
     ----------
-    controller : picklable callable state → action (with optional ``reset()``).
+    controller : picklable callable observation → action (with optional ``reset()``).
     env_kwargs : keyword arguments of :class:`peginhole.sim.env.PegInHoleEnv`.
     workers : processes (default: all cores); 1 runs in this process.
-    trajectories : also return the per-step observations.
+    trajectories : also return the per-step observations (their pose part).
+    seed : base seed of the per-episode reset seeds (:func:`episode_seed`); pass the
+        project's ``base.seed`` so that every controller meets the same perception
+        errors on the same state id.
 
     Returns
     -------
@@ -104,7 +118,7 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
         _init_worker(controller, env_kwargs)
         try:
             for c in chunks:
-                results.extend(_run_chunk(c, trajectories))
+                results.extend(_run_chunk(c, seed, trajectories))
                 bar.update(len(c))
         finally:
             _WORKER.pop("env").close()
@@ -112,7 +126,7 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
         ctx = mp.get_context("fork")
         with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
                                  initargs=(controller, env_kwargs)) as pool:
-            futures = [pool.submit(_run_chunk, c, trajectories) for c in chunks]
+            futures = [pool.submit(_run_chunk, c, seed, trajectories) for c in chunks]
             for f in as_completed(futures):
                 out = f.result()
                 results.extend(out)

@@ -1,8 +1,10 @@
 """A scripted reference controller, only to show that the environment is solvable.
 
 Rise or stay above the mouth, align the axis, centre laterally, then descend along
-the axis; inside the bore keep descending while correcting. It reads only the policy
-state (Eq. 12) and returns a raw increment (Eq. 13), which the environment clips.
+the axis to the known mating depth (stopping ``stop_short_m`` above the bottom rather
+than ramming it); inside the bore keep descending while correcting. It reads only the
+pose part of the observation (the first 7 numbers, Eq. 12) and returns a raw increment
+(Eq. 13), which the environment clips.
 """
 
 from __future__ import annotations
@@ -19,18 +21,20 @@ from peginhole.task_space import tilt_of
 
 @dataclass(frozen=True)
 class ScriptedController:
-    """State ``(7,)`` → action ``(6,)``; thresholds in m and rad."""
+    """Observation ``(7,)`` or ``(13,)`` → action ``(6,)``; lengths in m, angles in rad."""
 
     hover_m: float = 0.003
     centre_tol_m: float = 5e-5
     align_tol_rad: float = 0.002
     descend_step_m: float = 0.001
+    depth_m: float = 0.012
+    stop_short_m: float = 0.00025
 
     def reset(self) -> None:
         """Stateless: nothing to reset."""
 
     def __call__(self, state: np.ndarray) -> np.ndarray:
-        s = np.asarray(state, dtype=float).reshape(1, 7)
+        s = np.asarray(state, dtype=float)[:7].reshape(1, 7)
         p = s[:, :3]
         R = se3.quat_to_matrix(s[:, 3:])
         R_goal = nearest_aligned(R)
@@ -38,7 +42,8 @@ class ScriptedController:
         ready = lateral < self.centre_tol_m and float(tilt_of(R)[0]) < self.align_tol_rad
         z = float(p[0, 2])
         if z < 0.0 or ready:  # in the bore, or centred and aligned above it: go down
-            target = np.array([[0.0, 0.0, z - self.descend_step_m]])
+            bottom = self.stop_short_m - self.depth_m
+            target = np.array([[0.0, 0.0, max(z - self.descend_step_m, bottom)]])
         else:  # rise to or stay at the hover height while centring and aligning
             target = np.array([[0.0, 0.0, max(z, self.hover_m)]])
         return pose_increment(R, p, R_goal, target)[0]
