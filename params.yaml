@@ -96,6 +96,8 @@ sim:                        # PyBullet cell (docs/simulation.md: the measurement
   obs_mode: pose            # pose (7 numbers) | pose_wrench (13: + contact wrench, hole frame)
   time_step_s: 0.001        # at 1.7 ms a centred zero-clearance peg entered 2-24 of 72 starts
   substeps: 17              # physics steps per control step (17 ms, about 59 Hz control)
+  free_space_substeps: 8    # impedance, peg > 3 mm above the block: 8 x 2.125 ms (1.8x cheaper)
+  free_space_clearance_m: 0.003  # a control step moves the tip at most about 2.2 mm
   solver_iterations: 100    # steady contact forces as at 300; first-impact step force 38 N vs 32 N
   contact_erp: 0.8
   contact_breaking_threshold_m: 0.002

@@ -341,6 +341,8 @@ class SimParams:
     obs_mode: str = "pose"
     time_step_s: float = 0.001
     substeps: int = 17
+    free_space_substeps: int = 8
+    free_space_clearance_m: float = 0.003
     solver_iterations: int = 100
     contact_erp: float = 0.8
     contact_breaking_threshold_m: float = 0.002
@@ -376,7 +378,8 @@ class SimParams:
         _check(self, "obs_mode", lambda v: v in ("pose", "pose_wrench"),
                "'pose' or 'pose_wrench'")
         _check(self, "time_step_s", lambda v: 1e-5 <= v <= 0.01, "a time step in [1e-5, 0.01] s")
-        for key in ("substeps", "solver_iterations", "ik_iterations", "max_steps", "jam_steps"):
+        for key in ("substeps", "free_space_substeps", "solver_iterations", "ik_iterations",
+                    "max_steps", "jam_steps"):
             _check(self, key, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1")
         _check(self, "hole_segments", lambda v: isinstance(v, int) and 8 <= v <= 64,
                "an integer in [8, 64] (more than 16 shapes need the box-ring URDF)")
@@ -388,9 +391,12 @@ class SimParams:
         _check(self, "damping_ratio", lambda v: 0 < v <= 10, "a damping ratio in (0, 10]")
         for key in ("null_stiffness_nm_per_rad", "null_damping_nms_per_rad"):
             _check(self, key, _non_negative, "a gain >= 0")
+        _check(self, "free_space_substeps", lambda v: v <= self.substeps,
+               "an integer <= substeps")
         for key in ("contact_breaking_threshold_m", "collision_margin_m", "torque_scale",
                     "stiffness_pos_n_per_m", "stiffness_rot_nm_per_rad", "inertia_pos_kg",
-                    "inertia_rot_kgm2", "force_limit_n", "ik_residual", "grasp_offset_m",
+                    "inertia_rot_kgm2", "force_limit_n", "free_space_clearance_m",
+                    "ik_residual", "grasp_offset_m",
                     "ik_error_m", "workspace_lateral_m", "workspace_height_m",
                     "workspace_below_bottom_m", "fault_penetration_m"):
             _check(self, key, _positive, "a positive value")

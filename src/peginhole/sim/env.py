@@ -268,7 +268,6 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
         self._constraint = -1
         self._impedance = self.sim.controller == "impedance"
         s = self.sim
-        self._ramp = max(1, round(s.ramp_fraction * s.substeps))
         stiffness = np.array([s.stiffness_pos_n_per_m] * 3 + [s.stiffness_rot_nm_per_rad] * 3)
         inertia = np.array([s.inertia_pos_kg] * 3 + [s.inertia_rot_kgm2] * 3)
         # F = Λ M0⁻¹ [K e − D (v − v_d)], D = 2ζ sqrt(K M0): M0⁻¹ folded into the gains
@@ -368,34 +367,59 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # ---- control: one control step of physics ----
 
-    def _run_position(self, pos: np.ndarray, quat: np.ndarray) -> list[tuple]:
+    def _physics_rate(self) -> tuple[int, float]:
+        """Physics steps and step length of this control step.
+
+        Under impedance control, while the peg's lowest point is more than
+        ``sim.free_space_clearance_m`` above the block's top face (it cannot touch the
+        block within one control step), the control step runs as
+        ``sim.free_space_substeps`` longer physics steps; otherwise, and always under
+        position control, as ``sim.substeps`` steps of ``sim.time_step_s``.
+        """
+        s = self.sim
+        n, dt = s.substeps, s.time_step_s
+        if self._impedance and s.free_space_substeps != s.substeps:
+            R, p = self.peg_pose()
+            lowest = p[2] - self.peg_radius * math.sqrt(max(0.0, 1.0 - R[2, 2] ** 2))
+            lowest = min(lowest, lowest - self.peg_length * R[2, 2])
+            if lowest > s.free_space_clearance_m:
+                n = s.free_space_substeps
+                dt = s.substeps * s.time_step_s / n
+        if dt != self._dt:
+            pb.setPhysicsEngineParameter(fixedTimeStep=dt, physicsClientId=self._client)
+            self._dt = dt
+        return n, dt
+
+    def _run_position(self, pos: np.ndarray, quat: tuple, n_sub: int) -> list[tuple]:
         q_target = self._ik(pos, quat)
         q_start = self._joints()
         c, contacts = self._client, []
-        for k in range(self.sim.substeps):
+        n_ramp = max(1, round(self.sim.ramp_fraction * n_sub))
+        for k in range(n_sub):
             # joint targets move along the joint-space segment: for a millimetre step it is
             # a straight tip path; one jump to the final target swings the tip sideways
-            self._command(q_start + min(1.0, (k + 1) / self._ramp) * (q_target - q_start))
+            self._command(q_start + min(1.0, (k + 1) / n_ramp) * (q_target - q_start))
             pb.stepSimulation(physicsClientId=c)
             self._collect(k, contacts)
         return contacts
 
-    def _run_impedance(self, pos: np.ndarray, quat: tuple) -> list[tuple]:
-        """``F = Λ M0⁻¹ [K e − D (v − v_d)]`` at the tool centre, every physics step.
+    def _run_impedance(self, pos: np.ndarray, quat: tuple, n_sub: int,
+                       dt: float) -> list[tuple]:
+        """``F = Λ M0⁻¹ [K e − D (v − v_d)]`` at the tool centre, at each of ``n_sub`` steps.
 
         At the first physics step of the control step: the Jacobian J, the mass matrix
         M, ``Λ = (J M⁻¹ Jᵀ)⁻¹`` and the null-space projector ``I − Jᵀ (J Jᵀ)⁻¹ J``; they
         are held for the control step (a millimetre, docs/simulation.md: the same
-        trajectories to within a micrometre). At every physics step: the measured tool
+        trajectories to within micrometres). At every physics step: the measured tool
         pose and velocity, the set-point error ``e`` (position, rotation vector), the
         Coriolis torques by inverse dynamics, and
         ``τ = Jᵀ F + c(q, q̇) + N (k_n (q_0 − q) − d_n q̇)`` clipped to the torque limits.
-        The set-point moves linearly from the measured pose to the target over
-        ``self._ramp`` physics steps (the orientation along the geodesic), with the
-        matching feed-forward velocity ``v_d``, then holds.
+        The set-point moves linearly from the measured pose to the target over the
+        first ``sim.ramp_fraction`` of the physics steps (the orientation along the
+        geodesic), with the matching feed-forward velocity ``v_d``, then holds.
         """
         c, r, s = self._client, self._robot, self.sim
-        n_ramp = self._ramp
+        n_ramp = max(1, round(s.ramp_fraction * n_sub))
         joints = pb.getJointStates(r, MOVABLE_JOINTS, physicsClientId=c)
         q9 = [j[0] for j in joints]
         tool = pb.getLinkState(r, TOOL_LINK, computeForwardKinematics=1, physicsClientId=c)
@@ -406,19 +430,21 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
         null = np.eye(7) - J.T @ np.linalg.solve(J @ J.T, J)
         A = J.T @ lam  # (7, 6): τ = A (k e − d (v − v_d)) + ...
         kn, dn = s.null_stiffness_nm_per_rad, s.null_damping_nms_per_rad
-        # τ = G [e; v − v_d; q; q̇] + g0 with the gains folded in
-        G = np.concatenate([A * self._k_gain, -A * self._d_gain, -kn * null, -dn * null], axis=1)
+        # τ = G [e; v − v_d; q; q̇; c] + g0, the gains folded into G
+        G = np.concatenate([A * self._k_gain, -A * self._d_gain, -kn * null, -dn * null,
+                            np.eye(7)], axis=1)
         g0 = kn * (null @ self._posture)
         p0, q0 = tool[4], tool[5]
         dp = (pos[0] - p0[0], pos[1] - p0[1], pos[2] - p0[2])
         dr = _rotvec_between(quat, q0)
-        rate = 1.0 / (n_ramp * s.time_step_s)
+        rate = 1.0 / (n_ramp * dt)
         v_ramp = (dp[0] * rate, dp[1] * rate, dp[2] * rate, dr[0] * rate, dr[1] * rate,
                   dr[2] * rate)
-        lim = self._torque_limit
+        hi = self._torque_limit
+        lo = -hi
         contacts: list[tuple] = []
-        x = np.empty(26)
-        for k in range(s.substeps):
+        x = np.empty(33)
+        for k in range(n_sub):
             f = min(1.0, (k + 1) / n_ramp)
             qd = _quat_mul(_rotvec_to_quat((f * dr[0], f * dr[1], f * dr[2])), q0)
             vd = v_ramp if k < n_ramp else _ZERO6
@@ -430,27 +456,27 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
                                  computeForwardKinematics=1, physicsClientId=c)
             pt, v, w = ls[4], ls[6], ls[7]
             ex, ey, ez = _rotvec_between(qd, ls[5])
+            bias = pb.calculateInverseDynamics(r, q9, dq9, _ZERO9, physicsClientId=c)
             x[:] = (p0[0] + f * dp[0] - pt[0], p0[1] + f * dp[1] - pt[1],
                     p0[2] + f * dp[2] - pt[2], ex, ey, ez,
                     v[0] - vd[0], v[1] - vd[1], v[2] - vd[2], w[0] - vd[3], w[1] - vd[4],
-                    w[2] - vd[5], *q9[:7], *dq9[:7])
-            bias = pb.calculateInverseDynamics(r, q9, dq9, _ZERO9, physicsClientId=c)
-            tau = G @ x + g0 + bias[:7]
-            pb.setJointMotorControlArray(r, ARM_JOINTS, pb.TORQUE_CONTROL,
-                                         forces=np.clip(tau, -lim, lim).tolist(),
+                    w[2] - vd[5], *q9[:7], *dq9[:7], *bias[:7])
+            tau = np.minimum(np.maximum(G.dot(x) + g0, lo), hi)
+            pb.setJointMotorControlArray(r, ARM_JOINTS, pb.TORQUE_CONTROL, forces=tau.tolist(),
                                          physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
             self._collect(k, contacts)
         return contacts
 
     def _collect(self, k: int, contacts: list[tuple]) -> None:
-        """Append this physics step's peg-hole contacts (with the true tip) to ``contacts``."""
+        """Append this physics step's peg-hole contact points, with the true tip, if any."""
         points = pb.getContactPoints(self._peg, self._hole, physicsClientId=self._client)
         if points:
             tip = pb.getBasePositionAndOrientation(self._peg, physicsClientId=self._client)[0]
-            contacts.extend((k, tip, pt) for pt in points)
+            contacts.append((k, tip, points))
 
-    def _contact_summary(self, contacts: list[tuple]) -> tuple[np.ndarray, float, float, bool]:
+    def _contact_summary(self, contacts: list[tuple],
+                         n_sub: int) -> tuple[np.ndarray, float, float, bool]:
         """Step-mean wrench about the true tip in H, raw peak force, penetration, in contact.
 
         Each contact point contributes the force on the peg: the normal force along the
@@ -458,22 +484,31 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
         """
         if not contacts:
             return np.zeros(6), 0.0, 0.0, False
-        # columns: 0 physics step, 1-3 point on the peg, 4-6 true tip, 7-9 normal on the
-        # block (towards the peg), 10 distance, 11 normal force, 12 friction 1, 13-15 its
-        # direction, 16 friction 2, 17-19 its direction
-        rows = np.array([(k, *pt[5], *tip, *pt[7], pt[8], pt[9], pt[10], *pt[11], pt[12],
-                          *pt[13]) for k, tip, pt in contacts])
+        # columns: 0-2 point on the peg, 3-5 normal on the block (towards the peg),
+        # 6 distance, 7 normal force, 8 friction 1, 9-11 its direction, 12 friction 2,
+        # 13-15 its direction
+        rows = np.array([(*pt[5], *pt[7], pt[8], pt[9], pt[10], *pt[11], pt[12], *pt[13])
+                         for _, _, points in contacts for pt in points])
+        counts = [len(points) for _, _, points in contacts]
+        starts = np.cumsum([0, *counts[:-1]])
         # PyBullet reports the friction along its directions as acting on the block (checked:
         # a peg sliding in +y gets a +y reading), so it enters the peg's force negated
-        f = (rows[:, 11:12] * rows[:, 7:10] - rows[:, 12:13] * rows[:, 13:16]
-             - rows[:, 16:17] * rows[:, 17:20])  # (n, 3) force on the peg
-        torque = np.cross(rows[:, 1:4] - rows[:, 4:7], f)
-        per_step = np.zeros((self.sim.substeps, 6))
-        np.add.at(per_step, rows[:, 0].astype(int), np.concatenate([f, torque], axis=1))
-        wrench = per_step.mean(axis=0)
-        peak = float(np.sqrt((per_step[:, :3] ** 2).sum(axis=1)).max())
-        penetration = float(max(0.0, -rows[:, 10].min()))
-        touching = bool(rows[:, 11].max() > 0.0)
+        f = (rows[:, 7:8] * rows[:, 3:6] - rows[:, 8:9] * rows[:, 9:12]
+             - rows[:, 12:13] * rows[:, 13:16])  # (n, 3) force on the peg
+        x = rows[:, 0:3]
+        xf = np.stack([x[:, 1] * f[:, 2] - x[:, 2] * f[:, 1], x[:, 2] * f[:, 0] - x[:, 0] * f[:, 2],
+                       x[:, 0] * f[:, 1] - x[:, 1] * f[:, 0]], axis=1)
+        force = np.add.reduceat(f, starts, axis=0)  # (m, 3) per contact physics step
+        moment = np.add.reduceat(xf, starts, axis=0)
+        tip = np.array([t for _, t, _ in contacts])
+        # torque about the tip: sum of (x - tip) × f = sum of x × f − tip × F
+        moment -= np.stack([tip[:, 1] * force[:, 2] - tip[:, 2] * force[:, 1],
+                            tip[:, 2] * force[:, 0] - tip[:, 0] * force[:, 2],
+                            tip[:, 0] * force[:, 1] - tip[:, 1] * force[:, 0]], axis=1)
+        wrench = np.concatenate([force.sum(axis=0), moment.sum(axis=0)]) / n_sub
+        peak = float(np.sqrt((force**2).sum(axis=1)).max())
+        penetration = float(max(0.0, -rows[:, 6].min()))
+        touching = bool(rows[:, 7].max() > 0.0)
         return wrench, peak, penetration, touching
 
     # ---- gymnasium API ----
@@ -557,6 +592,10 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
         else:
             pb.removeConstraint(self._constraint, physicsClientId=self._client)
             pb.restoreState(self._world, physicsClientId=self._client)
+        # every episode starts at the fine physics rate (restoreState keeps the engine's)
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.sim.time_step_s,
+                                     physicsClientId=self._client)
+        self._dt = self.sim.time_step_s
         self._place(R, p)
         self._reset_episode_state()
         self._deepest = float(self.peg_pose()[1][2])
@@ -569,11 +608,12 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
         R_t = _quat_to_matrix(_rotvec_to_quat(R_e @ a[3:])) @ R  # the action is in Ĥ
         p_t = p + R_e @ a[:3]
         pos, quat = self._tool_target(R_t, p_t)
+        n_sub, dt = self._physics_rate()
         if self._impedance:
-            contacts = self._run_impedance(pos, quat)
+            contacts = self._run_impedance(pos, quat, n_sub, dt)
         else:
-            contacts = self._run_position(pos, quat)
-        self._wrench, peak, penetration, touching = self._contact_summary(contacts)
+            contacts = self._run_position(pos, quat, n_sub)
+        self._wrench, peak, penetration, touching = self._contact_summary(contacts, n_sub)
         self._steps += 1
         self._filtered = float(np.linalg.norm(self._wrench[:3]))
         self._peak_force = max(self._peak_force, peak)
