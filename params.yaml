@@ -125,7 +125,7 @@ sim:                        # PyBullet cell (docs/simulation.md: the measurement
   workspace_height_m: 0.1
   workspace_below_bottom_m: 0.005   # tip this far below the bore's bottom: beside the block
   fault_penetration_m: 0.0005  # contact penetration that counts as a physics fault
-  jam_steps: 15             # in contact without getting 0.1 mm deeper: a jam (successes: <= 8)
+  jam_steps: 15             # in contact without getting 0.1 mm deeper: a jam (keeps 40 of 43)
 
 augment:                    # EXP_1 / EXP_2 knowledge datasets (EXP_3 uses the demonstrations)
   n_starts: 400             # seeded task-space start states, rolled out in closed loop
