@@ -147,14 +147,16 @@ def run_case(case: Case, **env_kwargs: Any) -> CaseResult:
     env = PegInHoleEnv(**kwargs)
     try:
         clearance = 2.0 * (env.hole_radius - env.peg_radius)
-        parts = PartsParams(peg_diameter_m=2 * env.peg_radius, clearance_m=max(clearance, 1e-6),
-                            depth_m=env.depth, peg_length_m=env.peg_length)
+        # the geometric check needs a real bore (and PartsParams a positive clearance)
+        parts = PartsParams(peg_diameter_m=2 * env.peg_radius, clearance_m=clearance,
+                            depth_m=env.depth, peg_length_m=env.peg_length) if (
+            case.geometric and clearance > 0.0) else None
         obs, info = env.reset(seed=0, options={"initial_state": case.start})
         worst, ever, steps = 0.0, False, 0
         for steps in range(1, case.steps + 1):  # noqa: B007 (steps is reported)
             obs, _, terminated, truncated, info = env.step(case.rule(obs))
             ever = ever or info["success"]
-            if case.geometric and clearance > 0.0:  # the geometric check needs a real bore
+            if parts is not None:
                 R, p = env.peg_pose()
                 worst = max(worst, float(penetration(R[None], p[None], parts)[0]))
             if terminated or truncated:
