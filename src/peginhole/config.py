@@ -73,6 +73,13 @@ class RotationEncoding(StrEnum):
     ABSOLUTE = "absolute"  # log(R), unwrapped: the 0.1 encoding (branch cut at alignment)
 
 
+class ObsMode(StrEnum):
+    """What the environment observes (docs/simulation.md)."""
+
+    POSE = "pose"  # the 7-number policy state
+    POSE_WRENCH = "pose_wrench"  # plus the 6-number contact wrench in the estimated frame
+
+
 class Executor(StrEnum):
     """Engine that runs the roll-outs."""
 
@@ -475,23 +482,42 @@ class CheckParams(Section):
 
 @dataclass(frozen=True)
 class SimParams(Section):
-    """PyBullet settings of the environment, chosen to pass the physics validation suite.
+    """PyBullet settings of the cell, each chosen against the physics validation suite.
 
-    Time step and solver iterations bound the wall penetration of a peg pushed by a
-    position-controlled arm; ``friction`` decides whether a zero-clearance peg can
-    enter and whether a tilted peg wedges or sticks at the mouth (docs/simulation.md).
+    ``controller`` is ``impedance`` (a Cartesian impedance law at the tool centre,
+    evaluated at every physics step) or ``position`` (IK and joint position control,
+    the 0.1 behaviour and the paper's simulation). Time step, solver iterations, slop
+    and margins bound the wall penetration and keep a zero-clearance peg out;
+    ``friction`` decides whether a tilted peg wedges. The impedance gains, the force
+    limit and the measurements behind every value are in docs/simulation.md.
     """
 
     controller: ControlMode = ControlMode.IMPEDANCE
+    obs_mode: ObsMode = ObsMode.POSE
     time_step_s: float = param(0.001, _in(1e-5, 0.01), "a time step in [1e-5, 0.01] s")
     substeps: int = param(17, _count(1), "an integer >= 1")
-    solver_iterations: int = param(150, _count(1), "an integer >= 1")
+    free_space_substeps: int = param(8, lambda v, s: 1 <= v <= s.substeps,
+                                     "an integer in [1, substeps]")
+    free_space_clearance_m: float = param(0.003, _positive, "a positive value")
+    solver_iterations: int = param(100, _count(1), "an integer >= 1")
     contact_erp: float = param(0.8, lambda v: 0 < v <= 1, "an ERP in (0, 1]")
     contact_breaking_threshold_m: float = param(0.002, _positive, "a positive value")
-    collision_margin_m: float = param(0.0001, _positive, "a positive value")
+    contact_slop_m: float = param(1e-6, _in(0, 1e-3), "a length in [0, 0.001] m")
+    collision_margin_m: float = param(5e-5, _positive, "a positive value")
+    hole_segments: int = param(32, _in(8, 64), "an integer in [8, 64]")
     friction: float = param(0.9, _non_negative, "a friction coefficient >= 0")
+    ramp_fraction: float = param(0.75, lambda v: 0 < v <= 1,
+                                 "a share of the control step in (0, 1]")
     position_gain: float = param(0.3, lambda v: 0 < v <= 1, "a gain in (0, 1]")
     torque_scale: float = param(1.0, _positive, "a positive value")
+    stiffness_pos_n_per_m: float = param(4000.0, _positive, "a positive value")
+    stiffness_rot_nm_per_rad: float = param(120.0, _positive, "a positive value")
+    damping_ratio: float = param(0.7, lambda v: 0 < v <= 10, "a damping ratio in (0, 10]")
+    inertia_pos_kg: float = param(5.0, _positive, "a positive value")
+    inertia_rot_kgm2: float = param(0.15, _positive, "a positive value")
+    null_stiffness_nm_per_rad: float = param(10.0, _non_negative, "a gain >= 0")
+    null_damping_nms_per_rad: float = param(6.3, _non_negative, "a gain >= 0")
+    force_limit_n: float = param(50.0, _positive, "a positive value")
     ik_iterations: int = param(100, _count(1), "an integer >= 1")
     ik_residual: float = param(1e-6, _positive, "a positive value")
     grasp_offset_m: float = param(0.04, _positive, "a positive value")
@@ -499,8 +525,9 @@ class SimParams(Section):
     ik_error_m: float = param(0.003, _positive, "a positive value")
     workspace_lateral_m: float = param(0.06, _positive, "a positive value")
     workspace_height_m: float = param(0.1, _positive, "a positive value")
-    fault_penetration_m: float = param(0.002, _positive, "a positive value")
-    jam_steps: int = param(25, _count(1), "an integer >= 1")
+    workspace_below_bottom_m: float = param(0.005, _positive, "a positive value")
+    fault_penetration_m: float = param(0.0005, _positive, "a positive value")
+    jam_steps: int = param(15, _count(1), "an integer >= 1")
 
 
 @dataclass(frozen=True)

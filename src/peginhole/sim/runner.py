@@ -1,13 +1,15 @@
 """Roll-out runner: evaluate a controller on K initial states across worker processes.
 
-The controller is any picklable callable from the 7-number policy state to a
-6-number action; an optional ``reset()`` is called at the start of each episode.
-The episodes run in chunks on a roll-out engine (:mod:`peginhole.sim.executors`:
-a local process pool or Dask). Each worker process builds an environment the first
-time a chunk needs it and keeps it for the next chunks with the same environment
-keyword arguments (also those of another evaluation); every episode starts from a
-restored world and its own seed, so the results are identical whatever the engine,
-the worker count and the chunk size (tested).
+The controller is any picklable callable from the observation to a 6-number action;
+an optional ``reset()`` is called at the start of each episode. The episodes run in
+chunks on a roll-out engine (:mod:`peginhole.sim.executors`: a local process pool or
+Dask). Each worker process builds an environment the first time a chunk needs it and
+keeps it for the next chunks with the same environment keyword arguments (also those
+of another evaluation). Every episode starts from a restored world and is reset with
+its own seed, derived from the evaluation's base seed and the state id
+(:func:`episode_seed`), so the per-episode perception errors and noise are the same
+for every controller on the same state id, and the results are identical whatever
+the engine, the worker count and the chunk size (tested).
 """
 
 from __future__ import annotations
@@ -33,10 +35,11 @@ from tqdm import tqdm
 from peginhole.artifacts import atomic_files, write_table
 from peginhole.config import TaskSpaceParams
 from peginhole.seeding import rng_for
+from peginhole.sim.env import EPISODE_FIELDS
 from peginhole.task_space import peg_pose, policy_state, sample_task_space
 
-EPISODE_COLUMNS = ("state_id", "success", "steps", "final_depth_m", "final_lateral_m",
-                   "final_tilt_rad", "peak_force_n", "max_penetration_m", "failure_reason")
+EPISODE_COLUMNS = ("state_id", "episode_seed", *EPISODE_FIELDS)
+"""Per-episode record: the state id, the episode's seed, then :data:`EPISODE_FIELDS`."""
 TRAJECTORY_COLUMNS = ("state_id", "step", "px", "py", "pz", "qx", "qy", "qz", "qw")
 
 Controller = Callable[[np.ndarray], np.ndarray]
@@ -48,34 +51,33 @@ def evaluation_states(seed: int, n: int, space: TaskSpaceParams) -> np.ndarray:
     return policy_state(R, p)
 
 
-def episode_seed(seed: int | None, state_id: int) -> int | None:
-    """The seed of episode ``state_id``: the same for every controller on that state."""
-    if seed is None:
-        return None
-    return int(rng_for(seed, "episode", state_id).integers(2**31 - 1))
+def episode_seed(seed: int, state_id: int) -> int:
+    """The reset seed of episode ``state_id`` under the evaluation's base ``seed``."""
+    return int(rng_for(seed, "episode", state_id).integers(2**63 - 1))
 
 
 def run_episode(env: Any, controller: Controller, state: np.ndarray, state_id: int,
-                trajectory: bool = False, seed: int | None = None
-                ) -> tuple[dict[str, Any], list[tuple]]:
-    """One episode from ``state``; the per-episode record and optional per-step rows."""
+                seed: int, trajectory: bool = False) -> tuple[dict[str, Any], list[tuple]]:
+    """One episode from ``state`` reset with ``seed``; the record and optional per-step rows.
+
+    The record is the state id, the seed, and the last step's ``info`` values named by
+    :data:`peginhole.sim.env.EPISODE_FIELDS`. Trajectory rows hold the pose part of the
+    observation (the first 7 numbers).
+    """
     if hasattr(controller, "reset"):
         controller.reset()
-    obs, info = env.reset(seed=episode_seed(seed, state_id), options={"initial_state": state})
-    rows = [(state_id, 0, *obs.tolist())] if trajectory else []
+    obs, info = env.reset(seed=seed, options={"initial_state": state})
+    rows = [(state_id, 0, *obs[:7].tolist())] if trajectory else []
     steps = 0
     while True:
         obs, _, terminated, truncated, info = env.step(controller(obs))
         steps += 1
         if trajectory:
-            rows.append((state_id, steps, *obs.tolist()))
+            rows.append((state_id, steps, *obs[:7].tolist()))
         if terminated or truncated:
             break
-    record = {"state_id": state_id, "success": info["success"], "steps": steps,
-              "final_depth_m": info["depth"], "final_lateral_m": info["lateral_error"],
-              "final_tilt_rad": info["tilt"], "peak_force_n": info["peak_force"],
-              "max_penetration_m": info["max_penetration"],
-              "failure_reason": info["failure_reason"]}
+    record = {"state_id": state_id, "episode_seed": seed,
+              **{column: info[key] for column, key in EPISODE_FIELDS.items()}}
     return record, rows
 
 
@@ -134,7 +136,7 @@ def close_worker_cache() -> None:
 
 
 def _run_chunk(controller: _Pickled, env_kwargs: _Pickled,
-               items: Sequence[tuple[int, np.ndarray]], trajectory: bool, seed: int | None):
+               items: Sequence[tuple[int, np.ndarray]], trajectory: bool, seed: int):
     """Episodes of ``items`` ``[(state_id, state (7,))]``, in whatever process runs it.
 
     One chunk at a time in a process: a Dask worker with several threads would
@@ -143,7 +145,8 @@ def _run_chunk(controller: _Pickled, env_kwargs: _Pickled,
     with _CHUNK_LOCK:
         env = _cached("envs", env_kwargs, _make_env)
         policy = _cached("controllers", controller, lambda c: c)
-        return [run_episode(env, policy, s, i, trajectory, seed) for i, s in items]
+        return [run_episode(env, policy, s, i, episode_seed(seed, i), trajectory)
+                for i, s in items]
 
 
 def _count_done(bar: tqdm, n: int, future: cf.Future) -> None:
@@ -153,20 +156,22 @@ def _count_done(bar: tqdm, n: int, future: cf.Future) -> None:
 
 def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, Any] | None = None,
              workers: int | None = None, trajectories: bool = False, progress: bool = True,
-             chunk: int = 4, seed: int | None = None, executor: str = "process",
+             chunk: int = 4, seed: int = 0, executor: str = "process",
              scheduler: str | None = None, pool: cf.Executor | None = None
              ) -> tuple[pd.DataFrame, pd.DataFrame | None]:
     """Run one episode per initial state ``states (K, 7)``.
 
     Parameters
     ----------
-    controller : picklable callable state → action (with optional ``reset()``).
+    controller : picklable callable observation → action (with optional ``reset()``).
     env_kwargs : keyword arguments of :class:`peginhole.sim.env.PegInHoleEnv`.
     workers : processes (default: all cores); with the process engine, 1 runs the
         episodes in this process.
-    trajectories : also return the per-step observations.
+    trajectories : also return the per-step observations (their pose part).
     chunk : episodes per task.
-    seed : the seed the per-episode seeds derive from (:func:`episode_seed`).
+    seed : base seed of the per-episode reset seeds (:func:`episode_seed`); pass the
+        project's ``base.seed`` so that every controller meets the same perception
+        errors on the same state id.
     executor, scheduler : the roll-out engine, ``"process"`` or ``"dask"``, and the
         Dask scheduler's address (None: a local cluster of ``workers`` processes);
         :func:`peginhole.sim.executors.open_executor`. Opened for this call and
