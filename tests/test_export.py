@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from peginhole.bc.export import export_onnx, export_program, onnx_max_difference, onnx_session
-from peginhole.bc.policy import Policy
+from peginhole.bc.policy import Policy, state_features
 from peginhole.maths import se3
 
 REPO = Path(__file__).resolve().parents[1]
@@ -74,7 +74,8 @@ def seeded_policy(seed: int = 0) -> Policy:
         policy = Policy(6, 100)
     _reinitialise(policy, seed)
     states = random_states(1000, seed + 1)
-    _standardise_like(policy, states, states, seed + 2)
+    features = state_features(torch.tensor(states)).numpy()  # what the network standardises
+    _standardise_like(policy, states, features, seed + 2)
     return policy.eval()
 
 
@@ -228,7 +229,7 @@ _EXPORT_SCRIPT = textwrap.dedent("""
     from pathlib import Path
     import torch
     from peginhole.bc.export import export_onnx, export_program
-    from peginhole.bc.policy import Policy
+    from peginhole.bc.policy import Policy, state_features
 
     torch.manual_seed(0)
     policy = Policy(2, 16).eval()

@@ -156,9 +156,24 @@ def test_cartesian_rotation_vectors_are_unwrapped_across_pi():
     wobble = np.radians(0.5) * np.sin(np.linspace(0, 6 * np.pi, 200))
     R, p = _peg_poses(tilt_rad=np.abs(wobble), tilt_azimuth_rad=np.where(wobble < 0, np.pi, 0),
                       spin_rad=np.full(200, 0.3), height_m=np.linspace(0.01, -0.01, 200))
-    c = cartesian_features(R, p)
+    c = cartesian_features(R, p, "absolute")
     assert np.abs(np.diff(c[:, 3:], axis=0)).max() < 0.01
     np.testing.assert_allclose(Rotation.from_rotvec(c[:, 3:]).as_matrix(), R, atol=1e-12)
     np.testing.assert_allclose(c[:, :3], p)
     naive = Rotation.from_matrix(R).as_rotvec()
     assert np.abs(np.diff(naive, axis=0)).max() > 1.0  # what the unwrapping prevents
+
+
+def test_relative_rotation_encoding_puts_tilt_near_zero():
+    """``log(R0^T R)``: an aligned peg is a pure spin; tilt lives in (rx, ry), continuous."""
+    wobble = np.radians(0.5) * np.sin(np.linspace(0, 6 * np.pi, 200))
+    R, p = _peg_poses(tilt_rad=np.abs(wobble), tilt_azimuth_rad=np.where(wobble < 0, np.pi, 0),
+                      spin_rad=np.full(200, 0.3), height_m=np.linspace(0.01, -0.01, 200))
+    c = cartesian_features(R, p)  # relative, the default
+    np.testing.assert_allclose(R_ALIGNED @ Rotation.from_rotvec(c[:, 3:]).as_matrix(), R,
+                               atol=1e-12)
+    assert np.abs(np.diff(c[:, 3:], axis=0)).max() < 0.001
+    np.testing.assert_allclose(np.hypot(c[:, 3], c[:, 4]), np.abs(wobble), atol=1e-3)
+    np.testing.assert_allclose(c[:, 5], 0.3, atol=1e-3)  # the spin
+    with pytest.raises(ValueError, match="encoding: expected one of"):
+        cartesian_features(R, p, "quaternion")

@@ -99,8 +99,10 @@ def test_bad_arguments():
     e.close()
     with pytest.raises(ValueError, match=r"hole_lateral_error_m: expected a magnitude"):
         PegInHoleEnv(hole_lateral_error_m=-0.001)
-    with pytest.raises(ParamsError, match=r"sim.controller.*'impedance' or 'position'"):
+    with pytest.raises(ParamsError, match=r"sim.controller: expected one of 'impedance'"):
         params_from_dict({"sim": {"controller": "force"}})
+    with pytest.raises(ParamsError, match=r"argument sim: sim.controller: expected one of "):
+        PegInHoleEnv(sim={"controller": "force"})
 
 
 # ---- determinism ----
@@ -209,7 +211,7 @@ def test_success_requires_the_tip_inside_the_bore():
     e = PegInHoleEnv(success=SuccessParams(depth_tolerance_m=0.001))
     assert e.success.depth_tolerance_m == 0.001
     e.close()
-    with pytest.raises(Exception, match=r"depth_tolerance_m: expected a tolerance"):
+    with pytest.raises(ValueError, match=r"depth_tolerance_m: expected a positive tolerance"):
         SuccessParams(depth_tolerance_m=-1.0)
 
 

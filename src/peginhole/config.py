@@ -26,7 +26,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import yaml
 
@@ -120,8 +120,12 @@ class CaptureFormat(StrEnum):
 # ---- the generic machinery -----------------------------------------------------------
 
 
-class _Invalid(Exception):
-    """A value that breaks a rule; ``key`` is its dotted path inside the section."""
+class _Invalid(ValueError):
+    """A value that breaks a rule; ``key`` is its dotted path inside the section.
+
+    A ``ValueError``, so that building a section directly in code fails like a bad
+    argument; the loaders turn it into a :class:`ParamsError` naming the source.
+    """
 
     def __init__(self, key: str, expected: str, found: Any):
         self.key, self.expected, self.found = key, expected, found
@@ -132,6 +136,7 @@ class _Invalid(Exception):
 
 
 Check = Callable[..., bool]
+S = TypeVar("S")
 
 
 def param(default: Any = dataclasses.MISSING, check: Check | None = None, expected: str = "",
@@ -847,6 +852,26 @@ def load_params(path: str | Path) -> Params:
     except yaml.YAMLError as err:
         raise ParamsError(path, "syntax", "valid YAML", str(err).splitlines()[0]) from None
     return params_from_dict(data, path)
+
+
+def section_from(cls: type[S], value: S | Mapping[str, Any] | None, name: str) -> S:
+    """A section dataclass from itself, a mapping of its keys (converted and validated
+    like params.yaml) or None (the defaults).
+
+    Raises
+    ------
+    ParamsError
+        Naming ``name.key`` (source: the keyword argument ``name``).
+    """
+    if value is None:
+        return cls()
+    if isinstance(value, cls):
+        return value
+    try:
+        return _build(cls, value, name)
+    except _Invalid as err:
+        raise ParamsError(f"argument {name}", err.key, err.expected,
+                          repr(_plain(err.found))) from None
 
 
 def params_to_dict(params: Params) -> dict[str, Any]:

@@ -17,7 +17,13 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from peginhole.config import ControlParams, SimParams, SuccessParams, TaskSpaceParams
+from peginhole.config import (
+    ControlParams,
+    SimParams,
+    SuccessParams,
+    TaskSpaceParams,
+    section_from,
+)
 from peginhole.control.actions import clip_action
 from peginhole.sim.assets import write_assets
 from peginhole.task_space import peg_pose, sample_task_space
@@ -54,12 +60,6 @@ _ZERO6 = (0.0,) * 6
 _ZERO9 = (0.0,) * 9
 
 
-def _as_params(cls: type, value: Any) -> Any:
-    if value is None:
-        return cls()
-    if isinstance(value, cls):
-        return value
-    return cls(**value)
 
 
 def _quat_to_matrix(q: Any) -> np.ndarray:
@@ -239,10 +239,10 @@ class PegInHoleEnv(gym.Env[np.ndarray, np.ndarray]):
         self.hole_radius = 0.5 * (peg_diameter + clearance)
         self.depth = depth
         self.peg_length = peg_length
-        self.sim: SimParams = _as_params(SimParams, sim)
-        self.control: ControlParams = _as_params(ControlParams, control)
-        self.task_space: TaskSpaceParams = _as_params(TaskSpaceParams, task_space)
-        self.success: SuccessParams = _as_params(SuccessParams, success)
+        self.sim: SimParams = section_from(SimParams, sim, "sim")
+        self.control: ControlParams = section_from(ControlParams, control, "control")
+        self.task_space: TaskSpaceParams = section_from(TaskSpaceParams, task_space, "task_space")
+        self.success: SuccessParams = section_from(SuccessParams, success, "success")
         self.obs_mode = self.sim.obs_mode if obs_mode is None else obs_mode
         if self.obs_mode not in ("pose", "pose_wrench"):
             raise ValueError(f"obs_mode: expected 'pose' or 'pose_wrench', found {obs_mode!r}")
