@@ -130,7 +130,7 @@ sim:                        # PyBullet cell (docs/simulation.md: the measurement
   torque_scale: 1.0         # times the Panda's joint torque limits
   stiffness_pos_n_per_m: 4000.0     # K; only K / M0 matters: 28 rad/s
   stiffness_rot_nm_per_rad: 120.0   # the same 28 rad/s in rotation
-  damping_ratio: 0.7        # blocked 1 mm/step push: 25 N steady (zeta 2: 63 N, over the limit)
+  damping_ratio: 1.0        # critical damping (docs/simulation.md: 0.7 coasts 1.1 mm, 2 presses 63 N)
   inertia_pos_kg: 5.0       # M0, the shaped inertia of F = Lambda M0^-1 [K e - D (v - v_d)]
   inertia_rot_kgm2: 0.15
   null_stiffness_nm_per_rad: 10.0   # null-space posture term
@@ -300,3 +300,4 @@ robustness:                 # each factor varied alone from the nominal cell, de
   clearance: [0.0001, 0.0002, 0.0004, 0.0008]                         # m, diametral
   friction: [0.3, 0.6, 0.9]
   peg_diameter: [0.010, 0.015, 0.020]                                  # m
+  damping_ratio: [0.7, 1.0, 2.0]        # the arm's impedance damping (a cell's tuning)

@@ -35,7 +35,8 @@ SMALL = {"demos": {"n_demos": 3, "duration_min_s": 2.0, "duration_max_s": 3.0},
          "eval": {"n_episodes": 3, "workers": 2},
          "robustness": {"n_episodes": 2, "hole_lateral_error": [0.0, 0.0005],
                         "hole_tilt_error": [0.0], "state_noise": [0.0], "clearance": [0.0004],
-                        "friction": [0.9], "peg_diameter": [0.02, 0.015]}}
+                        "friction": [0.9], "peg_diameter": [0.02, 0.015],
+                        "damping_ratio": [1.0]}}
 
 
 def _env() -> dict[str, str]:

@@ -260,8 +260,15 @@ def test_validation_case(case, mode, limit):
         assert not r.success
         assert r.depth < 0.007  # no ratchet: the set-point follows the tool, not the peg
         if mode == "impedance":
-            assert r.peak_filtered < force_limit
-            outcome = "straightened" if r.tilt < math.radians(1.0) else "stopped"
+            # it stops (jammed, or by the force-limit reflex, reported) or straightens
+            # compliantly; straightening must happen below the limit, never forced in
+            straightened = r.tilt < math.radians(1.0)
+            if straightened:
+                assert r.peak_filtered < force_limit
+            else:
+                assert r.failure in ("jam", "force limit")
+                assert r.peak_filtered < force_limit or r.failure == "force limit"
+            outcome = "straightened" if straightened else f"stopped ({r.failure})"
             print(f"  -> {outcome} at {1e3 * r.depth:.2f} mm, tilt {math.degrees(r.tilt):.2f}°, "
                   f"{r.peak_filtered:.1f} N filtered")
     elif name.startswith("beside the block"):

@@ -517,7 +517,7 @@ class SimParams(Section):
     torque_scale: float = param(1.0, _positive, "a positive value")
     stiffness_pos_n_per_m: float = param(4000.0, _positive, "a positive value")
     stiffness_rot_nm_per_rad: float = param(120.0, _positive, "a positive value")
-    damping_ratio: float = param(0.7, lambda v: 0 < v <= 10, "a damping ratio in (0, 10]")
+    damping_ratio: float = param(1.0, lambda v: 0 < v <= 10, "a damping ratio in (0, 10]")
     inertia_pos_kg: float = param(5.0, _positive, "a positive value")
     inertia_rot_kgm2: float = param(0.15, _positive, "a positive value")
     null_stiffness_nm_per_rad: float = param(10.0, _non_negative, "a gain >= 0")
@@ -602,7 +602,8 @@ class RobustnessParams(Section):
 
     ``controllers`` are keys of ``experiments`` (a policy experiment contributes every
     seed). Levels are SI: hole errors m and rad, state noise m (position), clearance
-    (diametral) m, friction coefficients, peg diameters m.
+    (diametral) m, friction coefficients, peg diameters m, and the arm's impedance
+    damping ratio (the control mode's tuning, docs/simulation.md).
     """
 
     controllers: tuple[str, ...] = param(("exp_1", "exp_3", "exp_4", "scripted"),
@@ -625,6 +626,9 @@ class RobustnessParams(Section):
     peg_diameter: tuple[float, ...] = param(
         (0.010, 0.015, 0.020), lambda v: all(0.001 <= x <= 0.2 for x in v),
         "diameters in [0.001, 0.2] m")
+    damping_ratio: tuple[float, ...] = param(
+        (0.7, 1.0, 2.0), lambda v: all(0 < x <= 10 for x in v),
+        "impedance damping ratios in (0, 10]")
 
 
 # ---- tables --------------------------------------------------------------------------

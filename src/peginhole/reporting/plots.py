@@ -89,7 +89,8 @@ FACTOR_AXES = {"hole_lateral_error": ("hole pose lateral error [mm]", 1e3),
                "state_noise": ("state noise, position std [mm]", 1e3),
                "clearance": ("diametral clearance [mm]", 1e3),
                "friction": ("friction coefficient", 1.0),
-               "peg_diameter": ("peg diameter [mm]", 1e3)}
+               "peg_diameter": ("peg diameter [mm]", 1e3),
+               "damping_ratio": ("impedance damping ratio", 1.0)}
 
 
 def plot_robustness(result: dict[str, dict[str, list[dict]]], mode: str, path: Path) -> None:

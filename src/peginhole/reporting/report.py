@@ -250,7 +250,7 @@ def html_page(markdown_text: str) -> str:
 
 FACTOR_UNITS = {"hole_lateral_error": ("mm", 1e3), "hole_tilt_error": ("deg", 180 / np.pi),
                 "state_noise": ("mm", 1e3), "clearance": ("mm", 1e3), "friction": ("", 1.0),
-                "peg_diameter": ("mm", 1e3)}
+                "peg_diameter": ("mm", 1e3), "damping_ratio": ("", 1.0)}
 
 
 def robustness_section(result: dict[str, dict[str, list[dict[str, Any]]]], mode: str,

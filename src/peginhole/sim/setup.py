@@ -16,12 +16,14 @@ def env_kwargs(params: Params, peg_diameter_m: float, mode: ControlMode | str,
                **overrides: Any) -> dict[str, Any]:
     """Keyword arguments of :class:`peginhole.sim.env.PegInHoleEnv`.
 
-    ``overrides``: ``clearance`` (m, diametral), ``friction``, or any field of the
-    ``cell`` section (perception errors), for one robustness point.
+    ``overrides``: ``clearance`` (m, diametral), ``friction`` or ``damping_ratio`` (of
+    ``sim``), or any field of the ``cell`` section (perception errors), for one
+    robustness point.
     """
     sim_changes = {"controller": ControlMode(mode)}
-    if "friction" in overrides:
-        sim_changes["friction"] = overrides.pop("friction")
+    for key in ("friction", "damping_ratio"):
+        if key in overrides:
+            sim_changes[key] = overrides.pop(key)
     cell = dataclasses.asdict(params.cell)
     clearance = overrides.pop("clearance", params.parts.clearance_m)
     for key, value in overrides.items():

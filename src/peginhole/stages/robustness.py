@@ -38,7 +38,7 @@ from peginhole.task_space import peg_pose, policy_state, sample_task_space
 log = logging.getLogger(__name__)
 
 FACTORS = ("hole_lateral_error", "hole_tilt_error", "state_noise", "clearance", "friction",
-           "peg_diameter")
+           "peg_diameter", "damping_ratio")
 """The factors of ``robustness`` in params.yaml, in report order."""
 
 
@@ -48,7 +48,8 @@ def nominal_levels(params: Params) -> dict[str, float]:
             "hole_tilt_error": params.cell.hole_tilt_error_rad,
             "state_noise": params.cell.state_noise_pos_m,
             "clearance": params.parts.clearance_m, "friction": params.sim.friction,
-            "peg_diameter": params.parts.peg_diameter_m}
+            "peg_diameter": params.parts.peg_diameter_m,
+            "damping_ratio": params.sim.damping_ratio}
 
 
 def point_kwargs(params: Params, factor: str, level: float) -> dict[str, Any]:
@@ -60,6 +61,7 @@ def point_kwargs(params: Params, factor: str, level: float) -> dict[str, Any]:
         "clearance": {"clearance": level},
         "friction": {"friction": level},
         "peg_diameter": {},
+        "damping_ratio": {"damping_ratio": level},
     }[factor]
     diameter = level if factor == "peg_diameter" else params.parts.peg_diameter_m
     return env_kwargs(params, diameter, params.sim.controller, **overrides)
