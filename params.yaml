@@ -174,7 +174,7 @@ train:                      # BC MLP (6 x 100, the paper); reproducible on the C
   learning_rate: 0.001
   cosine_decay: true        # learning rate decayed to 0 along a cosine over the steps
   batch_size: 512
-  gradient_steps: 6000      # the same for every dataset
+  gradient_steps: 4000      # the same for every dataset
   eval_every: 200           # validation loss every this many steps; the best is kept
   val_fraction: 0.1
   seeds: 3                  # policies per dataset (seeds 0..seeds-1)
@@ -293,6 +293,7 @@ eval:                       # PyBullet evaluation of every experiment
 
 robustness:                 # each factor varied alone from the nominal cell, default control mode
   controllers: [exp_1, exp_3, exp_4, scripted]
+  every_seed: [exp_1]       # every seed, the states of a point divided among them; others seed 0
   n_episodes: 100           # per point, the same states for every controller
   hole_lateral_error: [0.0, 0.0001, 0.0002, 0.0003, 0.0005, 0.001]    # m
   hole_tilt_error: [0.0, 0.008726646259971648, 0.017453292519943295, 0.03490658503988659]  # 0, 0.5, 1, 2 deg
@@ -300,4 +301,4 @@ robustness:                 # each factor varied alone from the nominal cell, de
   clearance: [0.0001, 0.0002, 0.0004, 0.0008]                         # m, diametral
   friction: [0.3, 0.6, 0.9]
   peg_diameter: [0.010, 0.015, 0.020]                                  # m
-  damping_ratio: [0.7, 1.0, 2.0]        # the arm's impedance damping (a cell's tuning)
+  damping_ratio: [1.0]      # the arm's impedance damping; [0.7, 1.0, 2.0]: docs/simulation.md

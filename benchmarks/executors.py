@@ -37,7 +37,6 @@ from peginhole.sim.setup import env_kwargs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 # the bridge of the tests while sim/env.py lags the params (a no-op once it takes them)
-from sim_compat import env_kwargs_for_this_env
 
 
 def noop(i: int) -> int:
@@ -67,8 +66,8 @@ def main() -> None:
     args = parser.parse_args()
     params = Params()
     states = evaluation_states(params.base.seed, args.episodes, params.task_space)
-    kwargs = env_kwargs_for_this_env(env_kwargs(params, params.parts.peg_diameter_m,
-                                                params.sim.controller))
+    kwargs = env_kwargs(params, params.parts.peg_diameter_m,
+                                                params.sim.controller)
     kwargs["sim"] = dataclasses.replace(kwargs["sim"], max_steps=args.max_steps)
 
     def run(pool, chunk):

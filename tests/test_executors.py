@@ -34,7 +34,6 @@ from peginhole.sim.scripted import ScriptedController
 from peginhole.sim.setup import env_kwargs
 
 from conftest import REPO, leftovers, replace, repo_params_dict, small_params
-from sim_compat import env_kwargs_for_this_env
 
 pytestmark = pytest.mark.sim
 needs_dask = pytest.mark.skipif(importlib.util.find_spec("distributed") is None,
@@ -48,7 +47,7 @@ def setup():
     """Six evaluation states and the environment of the nominal cell, 30 steps an episode."""
     params = replace(small_params(), "sim", max_steps=30)
     states = evaluation_states(params.base.seed, 6, params.task_space)
-    kwargs = env_kwargs_for_this_env(env_kwargs(params, 0.02, params.sim.controller))
+    kwargs = env_kwargs(params, 0.02, params.sim.controller)
     return params, states, kwargs
 
 
@@ -208,7 +207,7 @@ def _start_evaluate(tmp_path: Path, executor: str, background: bool
                     ) -> tuple[subprocess.Popen, int, Path, Path]:
     """``peginhole evaluate scripted`` of 400 short episodes on two workers, started.
 
-    Through ``tests/sim_compat.py`` (the CLI with the environment bridge and a
+    Through ``tests/marking_cli.py`` (the CLI with a
     controller that marks the processes it runs in). ``background``: from ``bash -c
     'cmd &'``, which starts it with SIGINT ignored, as a shell's background job.
     Returns the process to wait for, the evaluate pid, the run folder and the marks.
@@ -220,7 +219,7 @@ def _start_evaluate(tmp_path: Path, executor: str, background: bool
     params.write_text(yaml.safe_dump(data))
     marks, run = tmp_path / "marks", tmp_path / "run"
     marks.mkdir()
-    cmd = [sys.executable, str(REPO / "tests" / "sim_compat.py"), str(marks), "--params",
+    cmd = [sys.executable, str(REPO / "tests" / "marking_cli.py"), str(marks), "--params",
            str(params), "evaluate", "scripted", "--out", str(run / "out"), "--metrics",
            str(run / "metrics")]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(

@@ -124,7 +124,10 @@ def test_repro_builds_everything_then_nothing(repo):
     assert len(table["exp_1"]["impedance"]["per_seed"]) == 2
     robust = json.loads((repo / "reports" / "robustness.json").read_text())
     assert set(robust) == {"exp_1", "exp_3", "exp_4", "scripted"}
-    assert robust["exp_1"]["hole_lateral_error"][1]["n"] == 2 * 2  # two seeds pooled
+    point = robust["exp_1"]["hole_lateral_error"][1]
+    assert point["n"] == 2  # two seeds share the states
+    assert len(point["per_seed"]) == 2
+    assert robust["exp_3"]["hole_lateral_error"][1]["n"] == 2  # seed 0 on every state
     train = json.loads((repo / "reports" / "train" / "exp_1.json").read_text())
     assert [s["gradient_steps"] for s in train["seeds"]] == [40, 40]
     assert "| EXP_4 (trajectory)" in (repo / "reports" / "report.md").read_text()

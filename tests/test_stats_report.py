@@ -112,7 +112,8 @@ def test_ranking_claims_and_table():
     text = ranking(results, comps, list(results))
     assert text.startswith("EXP_1 ≈ EXP_4 > EXP_3 > EXP_4 (trajectory)")
     verdicts = "\n".join(claim_verdicts(results, comps))
-    assert "beats naive BC (EXP_3), which comes close behind: **supported**" in verdicts
+    assert "beats naive BC (EXP_3; the paper: only slightly): **supported**" in verdicts
+    assert "Of the paper's 2 claims tested here: 1 not separated, 1 supported." in verdicts
     assert "beats the geometric ProMP alone (EXP_4): **not separated**" in verdicts
     assert label("exp_1_literal", {"experiment": "exp_1"}) == "EXP_1 (literal)"
     for key, r in results.items():

@@ -577,7 +577,7 @@ class TrainParams(Section):
     learning_rate: float = param(1e-3, lambda v: 0 < v < 1, "a learning rate in (0, 1)")
     cosine_decay: bool = True
     batch_size: int = param(512, _count(1), "an integer >= 1")
-    gradient_steps: int = param(6000, _count(1), "an integer >= 1")
+    gradient_steps: int = param(4000, _count(1), "an integer >= 1")
     eval_every: int = param(200, lambda v, s: 1 <= v <= s.gradient_steps,
                             "an integer in [1, gradient_steps]")
     val_fraction: float = param(0.1, lambda v: 0 < v < 0.5, "a fraction in (0, 0.5)")
@@ -600,14 +600,19 @@ class EvalParams(Section):
 class RobustnessParams(Section):
     """The robustness study: each factor varied alone from the nominal cell.
 
-    ``controllers`` are keys of ``experiments`` (a policy experiment contributes every
-    seed). Levels are SI: hole errors m and rad, state noise m (position), clearance
-    (diametral) m, friction coefficients, peg diameters m, and the arm's impedance
-    damping ratio (the control mode's tuning, docs/simulation.md).
+    ``controllers`` are keys of ``experiments``; a policy experiment of ``every_seed``
+    contributes every trained seed, the states of a point divided among them (so the
+    pooled rate covers the seeds at ``n_episodes`` episodes), the others their seed 0 on
+    every state. Levels are SI:
+    hole errors m and rad, state noise m (position), clearance (diametral) m, friction
+    coefficients, peg diameters m, and the arm's impedance damping ratio (the control
+    mode's tuning, docs/simulation.md).
     """
 
     controllers: tuple[str, ...] = param(("exp_1", "exp_3", "exp_4", "scripted"),
                                          lambda v: len(v) >= 1, "at least one experiment")
+    every_seed: tuple[str, ...] = param(("exp_1",), lambda v, s: set(v) <= set(s.controllers),
+                                        "keys of robustness.controllers")
     n_episodes: int = param(100, _count(1), "an integer >= 1")
     hole_lateral_error: tuple[float, ...] = param(
         (0.0, 0.0001, 0.0002, 0.0003, 0.0005, 0.001), lambda v: all(0 <= x <= 0.01 for x in v),
@@ -627,7 +632,7 @@ class RobustnessParams(Section):
         (0.010, 0.015, 0.020), lambda v: all(0.001 <= x <= 0.2 for x in v),
         "diameters in [0.001, 0.2] m")
     damping_ratio: tuple[float, ...] = param(
-        (0.7, 1.0, 2.0), lambda v: all(0 < x <= 10 for x in v),
+        (1.0,), lambda v: all(0 < x <= 10 for x in v),
         "impedance damping ratios in (0, 10]")
 
 

@@ -19,14 +19,33 @@ from dataclasses import dataclass
 
 import numpy as np
 
+_SMALL_BASIS: dict[tuple[bytes, tuple[int, ...], int, float], np.ndarray] = {}
+_SMALL_BASIS_LIMIT = 4096
+
 
 def basis(phase: np.ndarray, n_basis: int, overlap: float) -> np.ndarray:
-    """Normalised RBF activations ``(T, n_basis)`` at phases ``(T,)`` in [0, 1]."""
+    """Normalised RBF activations ``(T, n_basis)`` at phases ``(T,)`` in [0, 1].
+
+    Calls with a few phases (a controller's one state, at the same stage phases step
+    after step) are answered from a cache; the cached arrays are read-only.
+    """
     phase = np.asarray(phase, dtype=float)
+    key = None
+    if phase.size <= 4:
+        key = (phase.tobytes(), phase.shape, n_basis, float(overlap))
+        hit = _SMALL_BASIS.get(key)
+        if hit is not None:
+            return hit
     centres = np.linspace(0.0, 1.0, n_basis)
     h = -1.0 / (8.0 * n_basis**2 * np.log(overlap))
     act = np.exp(-((phase[..., None] - centres) ** 2) / (2.0 * h))
-    return act / act.sum(axis=-1, keepdims=True)
+    act /= act.sum(axis=-1, keepdims=True)
+    if key is not None:
+        if len(_SMALL_BASIS) >= _SMALL_BASIS_LIMIT:
+            _SMALL_BASIS.clear()
+        act.setflags(write=False)
+        _SMALL_BASIS[key] = act
+    return act
 
 
 def ridge_weights(phi: np.ndarray, Y: np.ndarray, ridge: float) -> np.ndarray:

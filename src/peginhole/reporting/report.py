@@ -107,8 +107,8 @@ def ranking(results: dict[str, Result], comps: list[dict[str, Any]],
 
 
 PAPER_CLAIMS = (
-    ("exp_1", "exp_3", "better", "EXP_1 (geometric ProMP + BC) beats naive BC (EXP_3), "
-     "which comes close behind"),
+    ("exp_1", "exp_3", "better", "EXP_1 (geometric ProMP + BC) beats naive BC (EXP_3; the "
+     "paper: only slightly)"),
     ("exp_1", "exp_2", "better", "EXP_1 beats Cartesian ProMP + BC (EXP_2)"),
     ("exp_1", "exp_4", "better", "EXP_1 beats the geometric ProMP alone (EXP_4)"),
     ("exp_1", "exp_5", "better", "EXP_1 beats the Cartesian ProMP alone (EXP_5)"),
@@ -118,8 +118,9 @@ PAPER_CLAIMS = (
 
 
 def claim_verdicts(results: dict[str, Result], comps: list[dict[str, Any]]) -> list[str]:
-    """One sentence per claim of the paper: what the paired tests say about it."""
-    lines = []
+    """One sentence per claim of the paper: what the paired tests say about it, then a
+    summary count."""
+    lines, counts = [], {}
     for a, b, kind, text in PAPER_CLAIMS:
         c = _find(comps, a, b)
         if c is None:
@@ -134,7 +135,12 @@ def claim_verdicts(results: dict[str, Result], comps: list[dict[str, Any]]) -> l
             verdict = "supported" if c["better"] == a else "contradicted"
         else:
             verdict = "not separated"
+        counts[verdict] = counts.get(verdict, 0) + 1
         lines.append(f"- {text}: **{verdict}** ({stats}).")
+    if lines:
+        lines.append("")
+        lines.append(f"Of the paper's {len(lines) - 1} claims tested here: " + ", ".join(
+            f"{n} {v}" for v, n in sorted(counts.items())) + ".")
     return lines
 
 

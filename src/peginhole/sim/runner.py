@@ -157,7 +157,8 @@ def _count_done(bar: tqdm, n: int, future: cf.Future) -> None:
 def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, Any] | None = None,
              workers: int | None = None, trajectories: bool = False, progress: bool = True,
              chunk: int = 4, seed: int = 0, executor: str = "process",
-             scheduler: str | None = None, pool: cf.Executor | None = None
+             scheduler: str | None = None, pool: cf.Executor | None = None,
+             state_ids: Sequence[int] | None = None
              ) -> tuple[pd.DataFrame, pd.DataFrame | None]:
     """Run one episode per initial state ``states (K, 7)``.
 
@@ -178,6 +179,8 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
         shut down after it, unless ``pool`` is given.
     pool : an engine that is already open (``open_executor``), to share it between
         calls; ``workers``, ``executor`` and ``scheduler`` are then ignored.
+    state_ids : ``(K,)`` the ids of ``states`` (default ``0 .. K-1``): a subset of a
+        larger set of states keeps its ids, hence its episode seeds.
 
     Returns
     -------
@@ -192,8 +195,13 @@ def evaluate(controller: Controller, states: np.ndarray, env_kwargs: dict[str, A
 
         with open_executor(executor, workers, scheduler) as own:
             return evaluate(controller, states, env_kwargs, trajectories=trajectories,
-                            progress=progress, chunk=chunk, seed=seed, pool=own)
-    items = list(enumerate(np.asarray(states, dtype=float)))
+                            progress=progress, chunk=chunk, seed=seed, pool=own,
+                            state_ids=state_ids)
+    states = np.asarray(states, dtype=float)
+    ids = range(len(states)) if state_ids is None else [int(i) for i in state_ids]
+    if len(ids) != len(states):
+        raise ValueError(f"state_ids: expected {len(states)} ids, found {len(ids)}")
+    items = list(zip(ids, states, strict=True))
     chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
     task = (_Pickled.of(controller), _Pickled.of(dict(env_kwargs or {})))
     bar = tqdm(total=len(items), disable=not progress, file=sys.stderr, unit="episode",

@@ -3,7 +3,9 @@
 Each factor of ``robustness`` is varied alone from the nominal cell (params.yaml's
 ``parts``, ``sim`` and ``cell``), under the default control mode (``sim.controller``),
 for every controller of ``robustness.controllers`` (keys of the experiments table; a
-policy experiment contributes every trained seed, pooled). Every point runs the same
+policy experiment of ``robustness.every_seed`` contributes every trained seed, the
+point's states divided among them, state i to seed i mod seeds; the others run their
+seed 0 on every state). Every point runs the same
 ``robustness.n_episodes`` seeded states with the same per-episode seeds for every
 controller, so the curves are paired; a level equal to the nominal cell is evaluated
 once and shared by the factors. Writes ``reports/robustness.json``
@@ -75,7 +77,8 @@ def robustness_states(params: Params) -> np.ndarray:
 
 
 def summarise_point(episodes: pd.DataFrame, level: float) -> dict[str, Any]:
-    """One point of a curve: pooled over seeds, with the per-seed rates."""
+    """One point of a curve: pooled over seeds, with the per-seed rates (each seed on its
+    share of the states)."""
     n, k = len(episodes), int(episodes["success"].sum())
     low, high = wilson_interval(k, n)
     return {"level": level, "n": n, "successes": k, "success_rate": k / n if n else 0.0,
@@ -93,9 +96,10 @@ def run_robustness(params: Params, models_root: Path, policies_root: Path, out: 
     controllers = {}
     for key in r.controllers:
         e = params.experiments.get(key)
-        controllers[key] = experiment_controllers(
+        seeded = experiment_controllers(
             params, e, models_root / e.reading if e.reading else None,
             policies_root / e.dataset if e.dataset else None)
+        controllers[key] = seeded if key in r.every_seed else seeded[:1]  # (seed, controller)
     cache: dict[tuple[str, str, float], pd.DataFrame] = {}
     rows, result = [], {}
     with open_eval_executor(params.eval) as pool:  # one engine, and its workers, for every point
@@ -109,9 +113,11 @@ def run_robustness(params: Params, models_root: Path, policies_root: Path, out: 
                     if cache_key not in cache:
                         kwargs = point_kwargs(params, factor, level)
                         parts = []
-                        for seed, controller in seeded:
-                            ep, _ = evaluate(controller, states, kwargs,
-                                             seed=params.base.seed, progress=False, pool=pool)
+                        for k, (seed, controller) in enumerate(seeded):
+                            ids = np.arange(k, len(states), len(seeded))  # this seed's share
+                            ep, _ = evaluate(controller, states[ids], kwargs,
+                                             seed=params.base.seed, progress=False, pool=pool,
+                                             state_ids=ids)
                             parts.append(ep.assign(seed=seed))
                         cache[cache_key] = pd.concat(parts, ignore_index=True)
                     episodes = cache[cache_key]
