@@ -98,6 +98,14 @@ def _copy_repo(dest: Path) -> Path:
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / name)
     _set_params(dest, SMALL)
+
+    def one_mode(data):  # both control modes for EXP_1 only: fewer roll-outs, same mechanics
+        for group in data["experiments"].values():
+            for key, entry in group.items():
+                if key != "exp_1":
+                    entry["control_modes"] = ["impedance"]
+
+    _edit_params(dest, one_mode)
     _run(dest, "git", "init", "-q")
     _run(dest, "git", "add", "-A")
     _run(dest, "git", "commit", "-q", "-m", "copy")
