@@ -178,7 +178,7 @@ train:                      # BC MLP (6 x 100, the paper); reproducible on the C
   eval_every: 200           # validation loss every this many steps; the best is kept
   val_fraction: 0.1
   seeds: 3                  # policies per dataset (seeds 0..seeds-1)
-  workers: 0                # training processes, 0: all cores
+  workers: 0                # training processes, 0: one per seed (3 on 2 cores: no idle core)
 
 experiments:                # what `evaluate` runs; dvc.yaml expands each group with foreach
   policy:                   # BC policies of `datasets`, every seed

@@ -22,6 +22,7 @@ from peginhole.bc.policy import (
     load_policy,
     save_policy,
     state_features,
+    state_features_np,
     train_policy,
 )
 from peginhole.config import ControlParams, TrainParams
@@ -190,6 +191,12 @@ def test_save_load_round_trip_and_controller(tmp_path):
     act = controller(s[0])
     assert act.shape == (6,)
     assert np.linalg.norm(act[:3]) <= 0.001 + 1e-12
+    with torch.no_grad():  # the controller's fast path is the module's forward, bit for bit
+        one_by_one = np.concatenate([clip_action(policy(torch.tensor(x[None])).numpy(),
+                                                 ControlParams()) for x in s[:200]])
+    np.testing.assert_array_equal(np.stack([controller(x) for x in s[:200]]), one_by_one)
+    np.testing.assert_array_equal(np.stack([state_features_np(x) for x in s[:50]]),
+                                  state_features(torch.tensor(s[:50])).numpy())
 
 
 def test_train_stage_seeds_metrics_and_bad_datasets(bc_dir, params, tmp_path):

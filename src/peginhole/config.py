@@ -582,7 +582,7 @@ class TrainParams(Section):
                             "an integer in [1, gradient_steps]")
     val_fraction: float = param(0.1, lambda v: 0 < v < 0.5, "a fraction in (0, 0.5)")
     seeds: int = param(3, _count(1), "an integer >= 1")
-    workers: int = param(0, _count(0), "an integer >= 0 (0: all cores)")
+    workers: int = param(0, _count(0), "an integer >= 0 (0: one process per seed)")
 
 
 @dataclass(frozen=True)

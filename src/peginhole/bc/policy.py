@@ -30,6 +30,14 @@ N_FEATURES = 9
 """Network inputs: tip position (3) and the first two rotation-matrix columns (6)."""
 
 
+def state_features_np(state: np.ndarray) -> np.ndarray:
+    """:func:`state_features` in numpy, for one state ``(7,)`` → ``(9,)``, bit for bit."""
+    p, (x, y, z, w) = state[:3], state[3:7]
+    return np.array([p[0], p[1], p[2],
+                     1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w),
+                     2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)])
+
+
 def state_features(state: torch.Tensor) -> torch.Tensor:
     """Network features ``(B, 9)`` of states ``(B, 7)`` = ``(p, qx, qy, qz, qw)``.
 
@@ -195,9 +203,11 @@ class PolicyController:
         self.folder = Path(folder)
         self.control = control
         self._policy: Policy | None = None
+        self._scales: tuple[np.ndarray, ...] = ()
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"folder": self.folder, "control": self.control, "_policy": None}
+        return {"folder": self.folder, "control": self.control, "_policy": None,
+                "_scales": ()}
 
     def reset(self) -> None:
         """Stateless."""
@@ -207,6 +217,13 @@ class PolicyController:
             pin_cpu_kernels()
             torch.set_num_threads(1)
             self._policy = load_policy(self.folder)
-        with torch.no_grad():
-            a = self._policy(torch.as_tensor(np.asarray(state, dtype=np.float64)[None]))
-        return clip_action(a.numpy(), self.control)[0]
+            self._scales = tuple(getattr(self._policy, n).numpy()
+                                 for n in ("x_mean", "x_std", "y_mean", "y_std"))
+        x_mean, x_std, y_mean, y_std = self._scales
+        # Policy.forward for one state, its float64 parts in numpy (the same operations
+        # in the same order, so the same bits; tested) and the network in torch
+        x = ((state_features_np(np.asarray(state, dtype=np.float64)) - x_mean) / x_std)
+        with torch.inference_mode():
+            y = self._policy.net(torch.from_numpy(x.astype(np.float32)[None]))
+        a = y.double().numpy() * y_std + y_mean
+        return clip_action(a, self.control)[0]

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import logging
 import multiprocessing as mp
-import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -38,8 +37,12 @@ def policy_seed(base_seed: int, k: int) -> int:
     return int(rng_for(base_seed, "train", k).integers(2**31 - 1))
 
 
-def _train_one(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed: int):
-    return train_policy(states, actions, cfg, seed)
+def _train_one(states: np.ndarray, actions: np.ndarray, cfg: TrainParams, seed: int,
+               folder: Path) -> list[dict[str, float]]:
+    """Train one policy and save it (with its exports) into ``folder``; its curve."""
+    policy, curve = train_policy(states, actions, cfg, seed)
+    save_policy(policy, folder, cfg)
+    return curve
 
 
 def run_train(params: Params, dataset: Path, out: Path, metrics: Path, curves: Path
@@ -55,17 +58,16 @@ def run_train(params: Params, dataset: Path, out: Path, metrics: Path, curves: P
     cfg = params.train
     pin_cpu_kernels()  # inherited by the worker processes
     seeds = [policy_seed(params.base.seed, k) for k in range(cfg.seeds)]
-    workers = min(cfg.workers or os.cpu_count() or 1, cfg.seeds)
-    if workers == 1:
-        results = [_train_one(states, actions, cfg, s) for s in seeds]
-    else:
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            results = list(pool.map(_train_one, *zip(*[(states, actions, cfg, s)
-                                                       for s in seeds], strict=True)))
+    workers = min(cfg.workers or cfg.seeds, cfg.seeds)
     summary: dict[str, Any] = {"dataset": dataset.stem, "seeds": []}
     with atomic_dir(out) as tmp_out, atomic_dir(curves) as tmp_curves:
-        for k, ((policy, curve), seed) in enumerate(zip(results, seeds, strict=True)):
-            save_policy(policy, tmp_out / f"seed_{k}", cfg)
+        jobs = [(states, actions, cfg, s, tmp_out / f"seed_{k}") for k, s in enumerate(seeds)]
+        if workers == 1:
+            results = [_train_one(*job) for job in jobs]
+        else:  # the exports run in the workers too
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+                results = list(pool.map(_train_one, *zip(*jobs, strict=True)))
+        for k, (curve, seed) in enumerate(zip(results, seeds, strict=True)):
             pd.DataFrame(curve).to_csv(tmp_curves / f"seed_{k}.csv", index=False)
             summary["seeds"].append({"seed": k, "torch_seed": seed,
                                      **training_summary(curve, len(table))})
