@@ -277,6 +277,14 @@ experiments:                # what `evaluate` runs; dvc.yaml expands each group 
       peg_diameter_m: 0.020
       control_modes: [impedance, position]
       description: EXP_4, paper read literally
+    exp_5_literal:
+      experiment: exp_5
+      controller: knowledge
+      representation: cartesian
+      reading: literal
+      peg_diameter_m: 0.020
+      control_modes: [impedance, position]
+      description: EXP_5, paper read literally
   reference:                # no learning: shows the cell is solvable
     scripted:
       experiment: scripted

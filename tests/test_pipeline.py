@@ -165,10 +165,11 @@ def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     _set_params(repo, {"eval": {"workers": 1, "executor": "process"}})  # engine, not result
     assert _ran(_run(repo, "dvc", "repro")) == set()
 
-    _edit_params(repo, lambda d: d["readings"]["literal"].update(stall_eps=0.01))
+    # alpha out of the literal DTW distance: a different alignment, so different models
+    _edit_params(repo, lambda d: d["readings"]["literal"].update(use_alpha=False))
     literal = {s for s in stages if s.endswith("@literal")} | {
         "augment@exp_1_literal", "train@exp_1_literal", "evaluate_policy@exp_1_literal",
-        "evaluate_skill@exp_4_literal", "report"}
+        "evaluate_skill@exp_4_literal", "evaluate_skill@exp_5_literal", "report"}
     assert _ran(_run(repo, "dvc", "repro")) == literal
 
     _set_params(repo, {"transforms": {"smoothing_window_s": 0.2}})
@@ -180,18 +181,21 @@ def test_adding_an_experiment_is_one_table_entry(repo):
     _run(repo, "dvc", "repro")
 
     def add(data):
-        entry = dict(data["experiments"]["skill"]["exp_5"], reading="literal",
-                     description="EXP_5, paper read literally", control_modes=["impedance"])
-        data["experiments"]["skill"]["exp_5_literal"] = entry
+        entry = dict(data["experiments"]["skill"]["exp_5_trajectory"], reading="literal",
+                     description="EXP_5 trajectory, paper read literally",
+                     control_modes=["impedance"])
+        data["experiments"]["skill"]["exp_5_trajectory_literal"] = entry
 
     _edit_params(repo, add)
-    assert "evaluate_skill@exp_5_literal" in _stages(repo)
-    assert _ran(_run(repo, "dvc", "repro")) == {"evaluate_skill@exp_5_literal", "report"}
-    metrics = json.loads((repo / "reports" / "eval" / "exp_5_literal" / "impedance.json")
+    assert "evaluate_skill@exp_5_trajectory_literal" in _stages(repo)
+    assert _ran(_run(repo, "dvc", "repro")) == {"evaluate_skill@exp_5_trajectory_literal",
+                                                "report"}
+    metrics = json.loads((repo / "reports" / "eval" / "exp_5_trajectory_literal"
+                          / "impedance.json")
                          .read_text())
     assert (metrics["experiment"], metrics["reading"], metrics["control_mode"]) == (
         "exp_5", "literal", "impedance")
-    assert "| EXP_5 (literal)" in (repo / "reports" / "report.md").read_text()
+    assert "| EXP_5 (trajectory literal)" in (repo / "reports" / "report.md").read_text()
 
 
 def test_converted_real_captures_run_through_the_data_path(repo, tmp_path):
