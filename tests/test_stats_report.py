@@ -13,6 +13,7 @@ from peginhole.reporting.report import (
     claim_verdicts,
     compare,
     comparisons,
+    filtered_peaks,
     label,
     markdown,
     ranking,
@@ -65,7 +66,8 @@ def test_holm_adjustment():
 
 
 def _episodes(success_by_seed: dict[int, np.ndarray]) -> pd.DataFrame:
-    return pd.concat([pd.DataFrame({"seed": s, "state_id": np.arange(len(v)), "success": v})
+    return pd.concat([pd.DataFrame({"seed": s, "state_id": np.arange(len(v)), "success": v,
+                                    "peak_filtered_force_n": np.where(v, 20.0, 60.0)})
                       for s, v in success_by_seed.items()], ignore_index=True)
 
 
@@ -127,5 +129,10 @@ def test_ranking_claims_and_table():
                   ["figures/x.png"], [])
     assert "## Control mode: impedance" in md
     assert "| EXP_4 | exp_4 | default | 20 mm |" in md
-    assert "90.0-100.0% (2) | 40.0 | jam 3 | 50.0%, peak 12 / 30 N |" in md
+    assert "90.0-100.0% (2) | 40.0 | jam 3 | 50.0%, peak 12 / 30 N | 20 / 20 N |" in md
+    none = _result("x", "exp_1", {0: np.zeros(5, dtype=bool)}).episodes
+    assert filtered_peaks(none) == "-"  # the failures' 60 N are not the successes'
+    some = pd.DataFrame({"success": [True] * 20 + [False],
+                         "peak_filtered_force_n": [*range(1, 21), 99.0]})
+    assert filtered_peaks(some) == f"10 / {np.quantile(np.arange(1, 21), 0.95):.0f} N"
     assert "![x](figures/x.png)" in md

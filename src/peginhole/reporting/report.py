@@ -149,7 +149,17 @@ def _pct(v: float | None) -> str:
 
 
 HEADER = ["experiment", "controller", "reading", "peg", "success", "95% Wilson",
-          "per seed", "mean steps", "main failures", "contact (successes)"]
+          "per seed", "mean steps", "main failures", "contact (successes)",
+          "filtered peak (successes)"]
+
+
+def filtered_peaks(episodes: pd.DataFrame) -> str:
+    """``median / p95 N`` of the successes' peak filtered contact force (the control
+    step's mean force, on which the force limit acts), or ``-`` without successes."""
+    ok = episodes.loc[episodes["success"].astype(bool), "peak_filtered_force_n"]
+    if ok.empty:
+        return "-"
+    return f"{ok.median():.0f} / {ok.quantile(0.95):.0f} N"
 
 
 def table_rows(results: dict[str, Result]) -> list[list[str]]:
@@ -168,7 +178,8 @@ def table_rows(results: dict[str, Result]) -> list[list[str]]:
         rows.append([label(key, m), m["description"], m["reading"] or "-",
                      f"{1e3 * m['peg_diameter_m']:.0f} mm", _pct(m["success_rate"]),
                      f"[{_pct(m['wilson_low'])}, {_pct(m['wilson_high'])}]", per_seed,
-                     "-" if steps is None else f"{steps:.1f}", failures, contact])
+                     "-" if steps is None else f"{steps:.1f}", failures, contact,
+                     filtered_peaks(r.episodes)])
     return rows
 
 
@@ -206,7 +217,11 @@ def markdown(by_mode: dict[str, dict[str, Result]], comps: dict[str, list[dict[s
            "Success rates in PyBullet on the same seeded initial states for every experiment "
            "(docs/evaluation.md). BC experiments pool every training seed; the interval is "
            "the 95% Wilson interval of the pooled rate. Comparisons are exact McNemar tests "
-           "on the paired outcomes, Holm-adjusted per control mode.", ""]
+           "on the paired outcomes, Holm-adjusted per control mode. Contact of the "
+           "successes: the share that touched the block, and the median / p95 of their "
+           "raw peak contact force (one 1 ms physics step, impact spikes included) and of "
+           "their filtered peak (the 17 ms control step's mean force, on which the "
+           "force limit, sim.force_limit_n, acts).", ""]
     for mode, results in by_mode.items():
         out += [f"## Control mode: {mode}", ""]
         out += markdown_table(HEADER, table_rows(results))
