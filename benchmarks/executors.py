@@ -23,9 +23,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -34,9 +32,6 @@ from peginhole.sim.executors import open_executor
 from peginhole.sim.runner import evaluate, evaluation_states
 from peginhole.sim.scripted import ScriptedController
 from peginhole.sim.setup import env_kwargs
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-# the bridge of the tests while sim/env.py lags the params (a no-op once it takes them)
 
 
 def noop(i: int) -> int:
@@ -66,8 +61,7 @@ def main() -> None:
     args = parser.parse_args()
     params = Params()
     states = evaluation_states(params.base.seed, args.episodes, params.task_space)
-    kwargs = env_kwargs(params, params.parts.peg_diameter_m,
-                                                params.sim.controller)
+    kwargs = env_kwargs(params, params.parts.peg_diameter_m, params.sim.controller)
     kwargs["sim"] = dataclasses.replace(kwargs["sim"], max_steps=args.max_steps)
 
     def run(pool, chunk):
