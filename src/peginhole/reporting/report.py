@@ -139,7 +139,7 @@ def claim_verdicts(results: dict[str, Result], comps: list[dict[str, Any]]) -> l
         lines.append(f"- {text}: **{verdict}** ({stats}).")
     if lines:
         lines.append("")
-        lines.append(f"Of the paper's {len(lines) - 1} claims tested here: " + ", ".join(
+        lines.append(f"Of the paper's {sum(counts.values())} claims tested here: " + ", ".join(
             f"{n} {v}" for v, n in sorted(counts.items())) + ".")
     return lines
 
