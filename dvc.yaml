@@ -644,6 +644,126 @@ stages:
           cache: false
           x: step
           y: val_loss
+  relabel_contact:
+    foreach: ${dagger_datasets}
+    do:
+      cmd: PYTHONPATH=src python -m peginhole --params params.yaml relabel-contact ${key} --models models/contact --policies models/policies/${item.base} --base data/bc/${item.base}.parquet --out data/bc/${key}.parquet
+      deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/actions.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/cli.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/reproducibility.py
+      - src/peginhole/schemas.py
+      - src/peginhole/seeding.py
+      - src/peginhole/task_space.py
+      - src/peginhole/bc/__init__.py
+      - src/peginhole/bc/datasets.py
+      - src/peginhole/bc/policy.py
+      - src/peginhole/config
+      - src/peginhole/control
+      - src/peginhole/evaluation/__init__.py
+      - src/peginhole/evaluation/contact_datasets.py
+      - src/peginhole/evaluation/controllers.py
+      - src/peginhole/evaluation/executors.py
+      - src/peginhole/evaluation/runner.py
+      - src/peginhole/evaluation/seeds.py
+      - src/peginhole/evaluation/states.py
+      - src/peginhole/evaluation/worker_cache.py
+      - src/peginhole/maths/__init__.py
+      - src/peginhole/maths/dtw.py
+      - src/peginhole/maths/features.py
+      - src/peginhole/maths/promp.py
+      - src/peginhole/maths/se3.py
+      - src/peginhole/maths/time_stages.py
+      - src/peginhole/sim/__init__.py
+      - src/peginhole/sim/assets.py
+      - src/peginhole/sim/cell_kwargs.py
+      - src/peginhole/sim/env.py
+      - src/peginhole/sim/ft_sensor.py
+      - src/peginhole/sim/quiet_import.py
+      - src/peginhole/sim/world.py
+      - src/peginhole/skill/__init__.py
+      - src/peginhole/skill/alignment.py
+      - src/peginhole/skill/contact.py
+      - src/peginhole/skill/knowledge.py
+      - src/peginhole/skill/model.py
+      - src/peginhole/skill/representations.py
+      - src/peginhole/skill/rollout.py
+      - src/peginhole/stages/__init__.py
+      - src/peginhole/stages/relabel_contact.py
+      - models/contact
+      - models/policies/${item.base}
+      - data/bc/${item.base}.parquet
+      params:
+      - base.seed
+      - task_space
+      - parts
+      - success
+      - sim
+      - errors
+      - sensor
+      - control
+      - contact_skill
+      - contact_augment
+      - method
+      - readings.default
+      - train.seeds
+      - dagger_datasets.${key}
+      outs:
+      - data/bc/${key}.parquet
+  train_dagger:
+    foreach: ${dagger_datasets}
+    do:
+      cmd: PYTHONPATH=src python -m peginhole --params params.yaml train --data data/bc/${key}.parquet --out models/policies/${key} --metrics reports/train/${key}.json --curves reports/train/${key}
+      deps:
+      - src/peginhole/__init__.py
+      - src/peginhole/__main__.py
+      - src/peginhole/actions.py
+      - src/peginhole/artifacts.py
+      - src/peginhole/cli.py
+      - src/peginhole/errors.py
+      - src/peginhole/interrupts.py
+      - src/peginhole/reproducibility.py
+      - src/peginhole/schemas.py
+      - src/peginhole/seeding.py
+      - src/peginhole/bc/__init__.py
+      - src/peginhole/bc/policy.py
+      - src/peginhole/bc/training.py
+      - src/peginhole/config
+      - src/peginhole/export/__init__.py
+      - src/peginhole/export/policy.py
+      - src/peginhole/maths/__init__.py
+      - src/peginhole/maths/features.py
+      - src/peginhole/maths/se3.py
+      - src/peginhole/stages/__init__.py
+      - src/peginhole/stages/train.py
+      - data/bc/${key}.parquet
+      params:
+      - base.seed
+      - train.hidden_layers
+      - train.hidden_units
+      - train.learning_rate
+      - train.batch_size
+      - train.eval_every
+      - train.min_improvement
+      - train.plateau_steps
+      - train.patience
+      - train.max_gradient_steps
+      - train.val_fraction
+      - train.seeds
+      outs:
+      - models/policies/${key}
+      - reports/train/${key}.json:
+          cache: false
+      plots:
+      - reports/train/${key}:
+          cache: false
+          x: step
+          y: val_loss
   evaluate_policy:
     foreach: ${experiments.policy}
     do:
@@ -1043,6 +1163,8 @@ stages:
     params:
     - base.seed
     - datasets
+    - contact_datasets
+    - dagger_datasets
     - readings
     - experiments
     - train.seeds

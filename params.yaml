@@ -280,8 +280,11 @@ datasets:                   # the BC datasets `augment` builds and `train` fits,
   exp_1_literal: {labels: knowledge, representation: geometric, reading: literal}
 
 contact_datasets:           # the contact path's BC datasets (`augment_contact`, `train_contact`), wrench in the state
-  exp_6: {labels: contact_rollout}        # the contact skill rolled out in the cell (EXP_6)
+  exp_6_dart: {labels: contact_rollout}   # the contact skill rolled out in the cell, DART noise (EXP_6's first round)
   exp_6_naive: {labels: demo_full_step}   # the 10 contact demonstrations, full steps along their path
+
+dagger_datasets:            # DAgger (`relabel_contact`, `train_dagger`): a base's policies drive, the contact skill labels
+  exp_6: {base: exp_6_dart}               # EXP_6: one round on the skill's roll-outs
 
 train:                      # BC MLP (6 x 100, the paper) trained to convergence (docs/method.md)
   hidden_layers: 6
@@ -373,6 +376,12 @@ experiments:                # what `evaluate` runs; dvc.yaml expands each group 
       dataset: exp_6
       obs_mode: pose_wrench
       description: contact-aware ProMP + BC (the contact skill rolled out in the cell)
+    exp_6_dart:
+      experiment: exp_6
+      controller: policy
+      dataset: exp_6_dart
+      obs_mode: pose_wrench
+      description: EXP_6 before DAgger (BC on the contact skill's roll-outs alone)
     exp_6_naive:
       experiment: exp_6
       controller: policy
@@ -502,7 +511,7 @@ report:                     # what the report shows (reports/report.md)
     - {a: exp_1, b: exp_5, kind: better, text: "EXP_1 beats the Cartesian ProMP alone (EXP_5)"}
     - {a: exp_4, b: exp_5, kind: same, margin: 0.10, text: "EXP_4 and EXP_5 have similar success rates (the paper: 'do not differ significantly')"}
   metrics: [exp_1, exp_2, exp_3, exp_4, exp_5, exp_6, exp_6_naive]   # DVC metrics (dvc exp show): their headline rates
-  unranked: [gen_1, gen_2, gen_fit_10, gen_fit_15, gen_depth_16, scripted, exp_6_lateral_1mm]   # left out of the ranking
+  unranked: [gen_1, gen_2, gen_fit_10, gen_fit_15, gen_depth_16, scripted, exp_6_lateral_1mm, exp_6_dart]   # left out of the ranking
   rollouts: [exp_1, exp_2, exp_3, exp_1_literal, exp_4, exp_4_trajectory, exp_5, exp_5_trajectory, exp_4_literal, exp_5_literal]   # Fig. 10
   generalisation: [exp_1, gen_1, gen_2, gen_fit_10, gen_fit_15, gen_depth_16]   # Fig. 12
   contact_rollouts: [exp_6_skill, exp_6, exp_6_lateral_1mm, tap_and_step]   # under hole-pose error
@@ -512,5 +521,6 @@ report:                     # what the report shows (reports/report.md)
     gen_fit_10: "a fit class scaled as ISO 286 scales it (the tolerance unit 0.45 D^(1/3) + 0.001 D of the size range: 0.275 mm at 10 mm for 0.4 mm at 20 mm), so the radial clearance shrinks with the peg: a test of the policy's precision on another part"
     gen_fit_15: "as gen_fit_10 at 15 mm: 0.331 mm"
     gen_depth_16: "a second mating depth, which the policy has never seen: it was trained to stop at 12 mm"
+    exp_6_dart: "EXP_6's first round, an ablation: BC on the contact skill's own roll-outs (DART noise), before the DAgger round that EXP_6 adds (its policies drive, the skill labels what they visit)"
     exp_6_lateral_1mm: "EXP_6 where the robot believes the hole 1 mm from where it is (a random direction per episode): the contact skill's case, at the main table's 500 states; the robustness study has the whole curve"
 

@@ -5,7 +5,8 @@ it draws ``--states`` states from the ``validation`` stream of ``base.seed`` (ne
 the evaluation states), builds the experiment's controllers exactly as the
 ``evaluate`` stage does (seed 0 of a policy experiment unless ``--all-seeds``), and
 prints per cell change the success rate, the failure reasons, the median steps of
-the successes and the p95 of their filtered peak force.
+the successes and the p95 of their filtered peak force; with ``--all-seeds``, each
+seed's rate on its share of the states too.
 
 Usage::
 
@@ -43,6 +44,9 @@ def main() -> None:
     parser.add_argument("--all-seeds", action="store_true",
                         help="every trained seed, the states divided among them")
     parser.add_argument("--changes", default="[{}]", help="a list of cell changes")
+    parser.add_argument("--episodes", type=Path, default=None,
+                        help="write each change's episodes to <this>_<i>.csv (paired "
+                             "comparisons: the same states and reset seeds for any run)")
     args = parser.parse_args()
     params = load_params(args.params)
     e = params.experiments.get(args.experiment)
@@ -50,7 +54,7 @@ def main() -> None:
     states = draw_states(params.base.seed, "validation", args.states, params.task_space)
     print(f"{args.experiment} on {args.states} validation states, {mode} control")
     with open_executor("process", args.workers) as pool:
-        for change in ast.literal_eval(args.changes):
+        for i, change in enumerate(ast.literal_eval(args.changes)):
             cell = params.experiment_cell(e, mode)
             for key, value in change.items():
                 cell = cell.with_factor(key, value)
@@ -61,12 +65,19 @@ def main() -> None:
             ep, _ = run_seeds(controllers if args.all_seeds else controllers[:1], states, cell,
                               pool, episode_base_seed(params.base.seed, "validation"),
                               share=args.all_seeds, progress=False)
+            if args.episodes is not None:
+                ep.to_csv(f"{args.episodes}_{i}.csv", index=False)
             ok = ep[ep["success"]]
             p95 = f"{np.percentile(ok['peak_filtered_force_n'], 95):.1f} N" if len(ok) else "-"
             steps = f"{ok['steps'].median():.0f}" if len(ok) else "-"
+            per_seed = ""
+            if args.all_seeds and ep["seed"].nunique() > 1:  # the states divided among them
+                rates = ep.groupby("seed")["success"].mean()
+                per_seed = " per seed " + " / ".join(f"{100 * r:.1f}" for r in rates) + " %"
             print(f"{change or 'nominal'}: {100 * ep['success'].mean():.1f}% of {len(ep)} "
                   f"{ep['failure_reason'].value_counts().to_dict()} steps {steps}, "
-                  f"filtered peak p95 {p95} ({time.perf_counter() - start:.0f} s)", flush=True)
+                  f"filtered peak p95 {p95}{per_seed} ({time.perf_counter() - start:.0f} s)",
+                  flush=True)
 
 
 if __name__ == "__main__":

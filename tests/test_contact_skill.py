@@ -16,6 +16,7 @@ from peginhole.control.contact_controller import ContactController
 from peginhole.errors import InputError
 from peginhole.evaluation.contact_datasets import (
     contact_rollout_dataset,
+    dagger_dataset,
     demo_wrench_dataset,
     rollout_errors,
 )
@@ -228,6 +229,52 @@ def test_rollouts_do_not_depend_on_the_engine(skill):
     assert sorted(df["start_id"].unique()) == [0, 1]
     assert np.abs(df[list(schemas.BC_ACTION[:3])].to_numpy()).max() <= PARAMS.control.max_step_m
     assert np.isfinite(df[list(schemas.BC_WRENCH)].to_numpy()).all()
+
+
+class _Sideways:
+    """A stand-in policy: 0.5 mm a step along x (sign ``sign``), nothing else."""
+
+    def __init__(self, sign: float):
+        self.sign = sign
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return np.array([self.sign * 0.0005, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_dagger_rows_follow_the_policy_and_carry_the_skills_labels(skill):
+    """A DAgger round: the base's rows first and unchanged; the new roll-outs numbered
+    after them, roll-out i driven by policy i mod 2 (here policies that only slide
+    sideways, which the skill never does, so the path shows who drove), every visited
+    observation labelled with what the skill does there; the same rows on one worker
+    and on two."""
+    cfg = ContactAugmentParams()
+    cell = dataclasses.replace(PARAMS.cell("impedance").with_value("sim.max_steps", 12),
+                               obs_mode=ObsMode.POSE_WRENCH)
+    states = draw_states(PARAMS.base.seed, "validation", 3, PARAMS.task_space)
+    with open_executor("process", 1) as pool:
+        base = contact_rollout_dataset(skill, states[:2], cell, cfg, 7, pool)
+    drivers = [_Sideways(1.0), _Sideways(-1.0)]
+    frames = []
+    for workers in (1, 2):
+        with open_executor("process", workers) as pool:
+            frames.append(dagger_dataset(skill, drivers, base, states, cell, cfg, 7,
+                                         "contact-dagger", pool, chunk=1))
+    pd.testing.assert_frame_equal(frames[0], frames[1])
+    df = frames[0]
+    assert list(df.columns) == list(schemas.BC_CONTACT_DATASET)
+    pd.testing.assert_frame_equal(df.iloc[:len(base)], base)
+    new = df.iloc[len(base):]
+    assert sorted(new["start_id"].unique()) == [2, 3, 4]
+    obs = new[[*schemas.BC_STATE, *schemas.BC_WRENCH]].to_numpy()
+    labels = np.array([skill.act(o).action for o in obs])
+    np.testing.assert_allclose(new[list(schemas.BC_ACTION)].to_numpy(), labels, atol=1e-6)
+    for start_id, run in new.groupby("start_id"):
+        px = run["s_px"].to_numpy()  # believed, with the cell's state noise
+        sign = 1.0 if start_id % 2 == 0 else -1.0
+        assert sign * (px[-1] - px[0]) > 0.0003 * (len(px) - 1), (start_id, px)  # the slide
+        assert np.ptp(run["s_pz"]) < 1.5e-3  # it never descends
+    with pytest.raises(ValueError, match="no policies"):
+        dagger_dataset(skill, [], base, states, cell, cfg, 7, "contact-dagger", None)
 
 
 def test_naive_twin_rows_carry_each_frame_wrench():

@@ -11,7 +11,7 @@ import yaml
 
 from conftest import REPO
 
-TABLES = ("readings", "datasets", "contact_datasets", "experiments", "report")
+TABLES = ("readings", "datasets", "contact_datasets", "dagger_datasets", "experiments", "report")
 
 
 def _parameter_rows() -> dict[str, dict[str, str]]:

@@ -19,7 +19,7 @@ from peginhole.errors import ParamsError
 
 from conftest import REPO, repo_params_dict
 
-TABLES = ("readings", "datasets", "contact_datasets", "experiments", "report")
+TABLES = ("readings", "datasets", "contact_datasets", "dagger_datasets", "experiments", "report")
 
 
 def test_repository_params_load_and_equal_the_code_defaults():
@@ -56,7 +56,7 @@ def test_tables_and_their_axes():
     assert params.cell(changes=gen_1.cell).parts.peg_diameter_m == 0.010
     assert params.cell().parts == params.parts
     for group, key, e in params.experiments.items():
-        if group == "policy" and e.dataset in params.contact_datasets:
+        if group == "policy" and e.dataset in params.wrench_datasets:
             assert e.obs_mode == "pose_wrench", key
         elif group == "policy":
             d = params.datasets[e.dataset]
@@ -126,6 +126,11 @@ def _table_error(edit, match):
     (lambda d: d["readings"]["literal"].update(stage_cov_floor=-1),
      r"readings\.literal\.stage_cov_floor: expected a standard deviation in \[0, 10\]"),
     (lambda d: d["readings"].update(policies={}), r"readings\.policies: expected a name other"),
+    (lambda d: d["dagger_datasets"]["exp_6"].update(base="exp_6_naive"),
+     r"dagger_datasets\.exp_6\.base: expected a contact_rollout dataset of contact_datasets "
+     r"\['exp_6_dart'\] or an earlier key of dagger_datasets \[\], found 'exp_6_naive'"),
+    (lambda d: d["dagger_datasets"].update(exp_3={"base": "exp_6_dart"}),
+     r"dagger_datasets\.exp_3: expected a name not in datasets or contact_datasets"),
     (lambda d: d["datasets"]["exp_1"].update(reading="literl"),
      r"datasets\.exp_1\.reading: expected one of the readings \['default', 'literal'\], "
      r"found 'literl'"),

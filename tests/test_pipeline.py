@@ -146,7 +146,9 @@ def test_repro_builds_everything_then_nothing(repo):
     assert len(table["exp_1"]["impedance"]["per_seed"]) == 2
     assert table["exp_4"]["impedance"]["n_episodes"] == 3  # eval.n_episodes, one skill
     assert table["exp_1"]["position"]["n_episodes"] == 3 * 2  # and each of 2 seeds
-    assert {"exp_6", "exp_6_naive", "exp_6_skill", "tap_and_step", "spiral", "tilted"} <= set(table)
+    assert {"exp_6", "exp_6_dart", "exp_6_naive", "exp_6_skill", "tap_and_step", "spiral",
+            "tilted"} <= set(table)
+    assert {"relabel_contact@exp_6", "train_dagger@exp_6"} <= stages  # EXP_6's DAgger round
     assert len(table["exp_6"]["impedance"]["per_seed"]) == 2
     assert (repo / "models" / "contact").is_dir()
     robust = json.loads((repo / "reports" / "robustness.json").read_text())
@@ -196,7 +198,7 @@ def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     assert _ran(_run(repo, "dvc", "repro")) == set()
     _set_params(repo, {section: {"workers": SMALL[section]["workers"]} for section in engine})
 
-    trains = {s for s in stages if s.startswith(("train@", "train_contact@"))}
+    trains = {s for s in stages if s.startswith(("train@", "train_contact@", "train_dagger@"))}
     for section, key, value, readers in (("train", "max_gradient_steps", 50, trains),
                                          ("eval", "n_episodes", 4, evaluations)):
         before = yaml.safe_load((repo / "params.yaml").read_text())[section][key]
@@ -212,7 +214,7 @@ def test_param_changes_rerun_exactly_the_downstream_stages(repo):
     assert _ran(_run(repo, "dvc", "repro", "features", "features_touch")) == head
     assert _changed(repo) == {"align@default", "align@literal", "augment@exp_1",
                               "augment@exp_1_literal", "augment@exp_2", "augment@exp_3",
-                              "augment_contact@exp_6", "augment_contact@exp_6_naive",
+                              "augment_contact@exp_6_dart", "augment_contact@exp_6_naive",
                               "contact_models", "touch_figures"}
     _set_params(repo, {"transforms": {"smoothing_window_s": window}})
     # back: the transforms rerun (their report.json is git-tracked, cache: false, and DVC

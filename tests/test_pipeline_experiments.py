@@ -51,9 +51,10 @@ def test_dvc_views_fit_a_terminal(repo):
     _commit_run(repo)
     baseline = yaml.safe_load((repo / "params.yaml").read_text())["train"]["hidden_units"]
     out = _run(repo, "dvc", "exp", "run", "-S", "train.hidden_units=64")
-    stages = _stages(repo)  # the training, what evaluates its policies, and the report
-    assert _ran(out) == {s for s in stages if s.startswith(
-        ("train@", "train_contact@", "evaluate_policy@"))} | {"robustness", "report"}
+    stages = _stages(repo)  # the training, the DAgger round on trained policies, what
+    assert _ran(out) == {s for s in stages if s.startswith(  # evaluates them, the report
+        ("train@", "train_contact@", "relabel_contact@", "train_dagger@",
+         "evaluate_policy@"))} | {"robustness", "report"}
     policy = json.loads((repo / "models" / "policies" / "exp_1" / "seed_0" / "policy.json")
                         .read_text())
     assert policy["hidden_units"] == 64

@@ -77,7 +77,8 @@ def _table_key(table: str, key: str, keys: list[str]) -> str:
 
     if key not in keys:
         what = {"readings": "a reading", "datasets": "a dataset",
-                "contact_datasets": "a contact dataset", "experiments": "an experiment"}[table]
+                "contact_datasets": "a contact dataset", "dagger_datasets": "a DAgger dataset",
+                "experiments": "an experiment"}[table]
         raise ParamsError(_PARAMS.path, table, f"{what} named {key!r} (one of {keys})")
     return key
 
@@ -344,6 +345,29 @@ def augment_contact(
     run_augment_contact(params(), _table_key("contact_datasets", dataset,
                                              list(params().contact_datasets)),
                         models_dir, poses, out)
+
+
+@app.command("relabel-contact")
+@_stage
+def relabel_contact(
+    dataset: Annotated[str, typer.Argument(help="A key of params.yaml's dagger_datasets "
+                                           "table.", show_default=False)],
+    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the contact "
+                                             "skill's models.", show_default=False)],
+    policies: Annotated[Path, _path("Folder of the base dataset's policies (seed_<k>/).")],
+    base: Annotated[Path, _path("The base dataset's Parquet file.")],
+    out: Annotated[Path, _path("The dataset's Parquet file.")],
+) -> None:
+    """Stage relabel_contact: one DAgger dataset of dagger_datasets.
+
+    The base dataset's policies drive the peg in the cell under sampled errors, the
+    contact skill labels every state they visit; written with the base's rows.
+    """
+    from peginhole.stages.relabel_contact import run_relabel_contact
+
+    run_relabel_contact(params(), _table_key("dagger_datasets", dataset,
+                                             list(params().dagger_datasets)),
+                        models_dir, policies, base, out)
 
 
 @app.command()

@@ -41,7 +41,12 @@ from peginhole.config.evaluation import (
     ReportParams,
     RobustnessParams,
 )
-from peginhole.config.learning import ContactDatasetParams, DatasetParams, TrainParams
+from peginhole.config.learning import (
+    ContactDatasetParams,
+    DaggerDatasetParams,
+    DatasetParams,
+    TrainParams,
+)
 from peginhole.config.loader import section_from
 from peginhole.config.params import (
     BaseParams,
@@ -75,6 +80,7 @@ __all__ = [
     "ControlMode",
     "ControlParams",
     "ControllerKind",
+    "DaggerDatasetParams",
     "DatasetParams",
     "DemosParams",
     "DtwMetric",

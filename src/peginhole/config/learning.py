@@ -40,6 +40,19 @@ class ContactDatasetParams(Section):
 
 
 @dataclass(frozen=True)
+class DaggerDatasetParams(Section):
+    """One BC dataset of on-policy relabelling (DAgger, Ross et al. 2011; stage
+    ``relabel_contact``): the ``train.seeds`` policies trained on the dataset ``base``
+    (a ``contact_rollout`` dataset, or an earlier DAgger dataset for a further round)
+    drive the peg in the cell from ``contact_augment.n_starts`` training-stream states of
+    this dataset's own, under errors drawn per roll-out as for ``contact_rollout``, and
+    the contact skill labels every state they visit. The dataset is ``base``'s rows and
+    these (the aggregation); its policies observe ``pose_wrench``."""
+
+    base: str
+
+
+@dataclass(frozen=True)
 class TrainParams(Section):
     """The BC MLP and its training to convergence (the paper: 6 layers of 100 units).
 

@@ -40,7 +40,7 @@ from peginhole.config.cell import (
     SuccessParams,
     factor_keys,
 )
-from peginhole.config.choices import ControllerKind, ControlMode, ObsMode
+from peginhole.config.choices import ControllerKind, ControlMode, Labels, ObsMode
 from peginhole.config.contact import ContactAugmentParams, ContactSkillParams
 from peginhole.config.data import DemosParams, FeaturesParams, TaskSpaceParams, TransformsParams
 from peginhole.config.evaluation import (
@@ -52,7 +52,12 @@ from peginhole.config.evaluation import (
     ReportParams,
     RobustnessParams,
 )
-from peginhole.config.learning import ContactDatasetParams, DatasetParams, TrainParams
+from peginhole.config.learning import (
+    ContactDatasetParams,
+    DaggerDatasetParams,
+    DatasetParams,
+    TrainParams,
+)
 from peginhole.config.loader import (
     Invalid,
     Section,
@@ -108,6 +113,7 @@ class Params(Section):
     contact_augment: ContactAugmentParams = param(factory=ContactAugmentParams)
     datasets: dict[str, DatasetParams] = param(factory=dict)
     contact_datasets: dict[str, ContactDatasetParams] = param(factory=dict)
+    dagger_datasets: dict[str, DaggerDatasetParams] = param(factory=dict)
     train: TrainParams = param(factory=TrainParams)
     experiments: ExperimentsTable = param(factory=ExperimentsTable)
     eval: EvalParams = param(factory=EvalParams)
@@ -135,6 +141,7 @@ class Params(Section):
             if name in self.datasets:
                 raise Invalid(f"contact_datasets.{name}", "a name not in datasets (both "
                               "write data/bc/<name>.parquet)", name)
+        self._check_dagger_datasets()
         for name, d in self.datasets.items():
             _check_name("datasets", name)
             if d.reading not in self.readings:
@@ -176,6 +183,27 @@ class Params(Section):
             self._check_keys(f"report.claims[{i}]", (c.a, c.b), seen)
         self._check_keys("report.notes", tuple(r.notes), seen)
 
+    @property
+    def wrench_datasets(self) -> tuple[str, ...]:
+        """The datasets whose rows carry the wrench (contact and DAgger datasets): their
+        policies observe ``pose_wrench``."""
+        return (*self.contact_datasets, *self.dagger_datasets)
+
+    def _check_dagger_datasets(self) -> None:
+        rollouts = [k for k, d in self.contact_datasets.items()
+                    if d.labels == Labels.CONTACT_ROLLOUT]
+        earlier: list[str] = []
+        for name, d in self.dagger_datasets.items():
+            _check_name("dagger_datasets", name)
+            if name in self.datasets or name in self.contact_datasets:
+                raise Invalid(f"dagger_datasets.{name}", "a name not in datasets or "
+                              "contact_datasets (each writes data/bc/<name>.parquet)", name)
+            if d.base not in rollouts and d.base not in earlier:
+                raise Invalid(f"dagger_datasets.{name}.base", "a contact_rollout dataset of "
+                              f"contact_datasets {rollouts} or an earlier key of "
+                              f"dagger_datasets {earlier}", d.base)
+            earlier.append(name)
+
     def _check_keys(self, where: str, keys: tuple[str, ...], known: set[str]) -> None:
         for key in keys if known else ():  # checked once there is a table
             if key not in known:
@@ -186,7 +214,7 @@ class Params(Section):
         if e.controller not in allowed:
             raise Invalid(f"{where}.controller", "one of " + ", ".join(
                 repr(c.value) for c in allowed) + f" (group {group})", e.controller.value)
-        wrench = group == "contact" or e.dataset in self.contact_datasets
+        wrench = group == "contact" or e.dataset in self.wrench_datasets
         wanted = ObsMode.POSE_WRENCH if wrench else ObsMode.POSE
         if e.obs_mode != wanted and (wrench or e.controller != ControllerKind.STRATEGY):
             raise Invalid(f"{where}.obs_mode", f"{wanted.value!r} (what its controller "
@@ -198,7 +226,7 @@ class Params(Section):
             raise Invalid(f"{where}.obs_mode", "'pose_wrench' (a force strategy reads the "
                           "wrench)", e.obs_mode.value)
         if group == "policy":
-            if e.dataset in self.contact_datasets:
+            if e.dataset in self.wrench_datasets:
                 if e.representation is not None or e.reading is not None:
                     raise Invalid(f"{where}.representation", "null (a contact dataset's "
                                   "policies use the contact skill's models)",
@@ -206,7 +234,7 @@ class Params(Section):
                 return
             if e.dataset not in self.datasets:
                 raise Invalid(f"{where}.dataset", f"one of the datasets "
-                              f"{sorted([*self.datasets, *self.contact_datasets])}", e.dataset)
+                              f"{sorted([*self.datasets, *self.wrench_datasets])}", e.dataset)
             d = self.datasets[e.dataset]
             for key in ("representation", "reading"):
                 if getattr(e, key) != getattr(d, key):
@@ -287,7 +315,8 @@ def _check_name(table: str, key: str) -> None:
         raise Invalid(f"{table}.{key}", "a key of lower-case letters, digits and '_'", key)
 
 
-TABLES = ("readings", "datasets", "contact_datasets", "experiments", "report")
+TABLES = ("readings", "datasets", "contact_datasets", "dagger_datasets", "experiments",
+          "report")
 """The sections without defaults in code."""
 
 

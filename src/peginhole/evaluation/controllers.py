@@ -28,7 +28,7 @@ def experiment_controllers(params: Params, e: ExperimentParams, cell: Cell,
         If the artefact the controller needs was not given or is missing.
     """
     if e.controller == ControllerKind.POLICY:
-        return _policies(params, policies)
+        return policy_controllers(params, policies)
     if e.controller == ControllerKind.SCRIPTED:
         from peginhole.control.scripted import ScriptedController
 
@@ -69,7 +69,14 @@ def model_folder(models_root: Path, e: ExperimentParams) -> Path | None:
     return models_root / e.reading if e.reading else None
 
 
-def _policies(params: Params, policies: Path | None) -> list[SeededController]:
+def policy_controllers(params: Params, policies: Path | None) -> list[SeededController]:
+    """The ``train.seeds`` policies of the folder ``policies`` (``seed_<k>/weights.pt``).
+
+    Raises
+    ------
+    InputError
+        No folder given, or a seed's weights missing.
+    """
     from peginhole.bc.policy import PolicyController
 
     if policies is None:

@@ -4,7 +4,9 @@
 states those of every robustness point; ``validation`` states are for every choice
 made by looking at roll-outs (gains, thresholds, strategy parameters), so that no
 evaluation state is ever used to choose anything (docs/evaluation.md);
-``contact-augment`` states are the starts of the contact skill's training roll-outs.
+``contact-augment`` states are the starts of the contact skill's training roll-outs,
+``contact-dagger`` states those of the policies' roll-outs that DAgger relabels (one
+subset per DAgger dataset: ``draw_states(..., part=name)``).
 Each set's episodes are also reset with seeds of their own (:func:`episode_base_seed`).
 """
 
@@ -17,7 +19,8 @@ from peginhole.seeding import rng_for
 from peginhole.task_space import peg_pose, policy_state, sample_task_space
 
 STREAMS = {"evaluation": "evaluation-states", "robustness": "robustness-states",
-           "validation": "validation-states", "contact-augment": "contact-augment-states"}
+           "validation": "validation-states", "contact-augment": "contact-augment-states",
+           "contact-dagger": "contact-dagger-states"}
 """Set name → the name of its random stream."""
 
 
@@ -33,7 +36,10 @@ def episode_base_seed(seed: int, which: str) -> int:
     return int(rng_for(seed, "episodes", STREAMS[which]).integers(2**63 - 1))
 
 
-def draw_states(seed: int, which: str, n: int, space: TaskSpaceParams) -> np.ndarray:
-    """The seeded initial states ``(n, 7)`` (tip m, quaternion x, y, z, w) of set ``which``."""
-    R, p = peg_pose(sample_task_space(rng_for(seed, STREAMS[which]), n, space))
+def draw_states(seed: int, which: str, n: int, space: TaskSpaceParams,
+                part: str | None = None) -> np.ndarray:
+    """The seeded initial states ``(n, 7)`` (tip m, quaternion x, y, z, w) of set ``which``;
+    with ``part``, of that named part of the set (a stream of its own)."""
+    rng = rng_for(seed, STREAMS[which]) if part is None else rng_for(seed, STREAMS[which], part)
+    R, p = peg_pose(sample_task_space(rng, n, space))
     return policy_state(R, p)

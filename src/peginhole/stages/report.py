@@ -77,11 +77,11 @@ def load_results(params: Params, eval_dir: Path, metrics_dir: Path
 
 
 def _curves(params: Params, train_dir: Path) -> dict[str, list[pd.DataFrame]]:
-    """The training curves of every dataset, one table per seed."""
+    """The training curves of every dataset (the contact path's too), one table per seed."""
     return {name: [pd.read_csv(_require(train_dir / name / f"seed_{k}.csv",
                                         f"the training curve of {name} seed {k}"))
                    for k in range(params.train.seeds)]
-            for name in params.datasets}
+            for name in (*params.datasets, *params.wrench_datasets)}
 
 
 def _checks(params: Params, check_dir: Path) -> dict[str, dict]:
