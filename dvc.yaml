@@ -1089,6 +1089,7 @@ stages:
     - models/policies/exp_1
     - models/policies/exp_3
     - models/policies/exp_6
+    - models/policies/exp_6_dart
     - models/policies/exp_6_naive
     params:
     - base.seed
@@ -1111,6 +1112,7 @@ stages:
     - experiments.skill.exp_4
     - experiments.reference.scripted
     - experiments.policy.exp_6
+    - experiments.policy.exp_6_dart
     - experiments.contact.exp_6_skill
     - experiments.policy.exp_6_naive
     - experiments.reference.tap_and_step

@@ -472,8 +472,8 @@ eval:                       # PyBullet evaluation of every experiment
   scheduler: null           # dask: null for a local cluster on 127.0.0.1, or tcp://host:port
 
 robustness:                 # each factor varied alone from the nominal cell, eval.headline_mode
-  controllers: [exp_1, exp_3, exp_4, scripted, exp_6, exp_6_skill, exp_6_naive, tap_and_step, spiral, tilted]
-  every_seed: [exp_1, exp_3, exp_6, exp_6_naive]   # every seed, the states of a point divided among them; others seed 0
+  controllers: [exp_1, exp_3, exp_4, scripted, exp_6, exp_6_dart, exp_6_skill, exp_6_naive, tap_and_step, spiral, tilted]
+  every_seed: [exp_1, exp_3, exp_6, exp_6_dart, exp_6_naive]   # every seed, the states of a point divided among them; others seed 0
   n_episodes: 200           # per point, the same states for every controller
   factors:                  # a dotted key of the cell (or keys joined by +): its levels, in the field's SI unit
     errors.hole_lateral_m: [0.0, 0.00025, 0.0005, 0.001, 0.0015, 0.002]
@@ -488,7 +488,7 @@ robustness:                 # each factor varied alone from the nominal cell, ev
     sim.friction: [0.3, 0.6, 0.9]
     parts.peg_diameter_m: [0.010, 0.015, 0.020]
   factor_controllers:       # the controllers of a factor (default: all of controllers)
-    errors.hole_lateral_m: &contact_rows [exp_1, exp_4, scripted, exp_6, exp_6_skill, exp_6_naive, tap_and_step, spiral, tilted]
+    errors.hole_lateral_m: &contact_rows [exp_1, exp_4, scripted, exp_6, exp_6_dart, exp_6_skill, exp_6_naive, tap_and_step, spiral, tilted]   # exp_6_dart: EXP_6 before its DAgger round
     errors.hole_uniform_m: *contact_rows
     errors.hole_tilt_rad: *contact_rows
     errors.state_bias_pos_m+errors.state_noise_pos_m: *contact_rows
@@ -500,7 +500,7 @@ robustness:                 # each factor varied alone from the nominal cell, ev
     sim.friction: *cell_rows
     parts.peg_diameter_m: *cell_rows
   compare:                  # paired tests at every level of every factor both run: a row against these
-    exp_6: [exp_6_naive, tap_and_step, spiral, tilted, exp_1]
+    exp_6: [exp_6_dart, exp_6_naive, tap_and_step, spiral, tilted, exp_1]
 
 report:                     # what the report shows (reports/report.md)
   claims:                   # the paper's claims (its Sec. 5), tested by paired comparisons;

@@ -9,6 +9,7 @@ export DVC_NO_ANALYTICS=1
 # shellcheck disable=SC1091
 source .venv/bin/activate
 ruff check .
-# two workers, whole files each: the DVC pipeline tests (one core: their params say
-# workers 1) run beside the rest of the suite
-python -m pytest -n 2 --dist loadfile "$@"
+# two workers, whole files each, in the order tests/conftest.py sets: the DVC pipeline
+# (one core: its params say workers 1) builds on one worker while the other runs the
+# rest of the suite, and the DVC experiments tests copy that build at the end
+python -m pytest -n 2 --dist loadfile --no-loadscope-reorder "$@"

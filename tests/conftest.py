@@ -15,6 +15,22 @@ REPO = Path(__file__).resolve().parents[1]
 REPO_PARAMS = yaml.safe_load((REPO / "params.yaml").read_text())
 
 
+PIPELINE_FIRST, PIPELINE_LAST = "test_pipeline.py", "test_pipeline_experiments.py"
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Run the DVC pipeline module first and the one that copies its build last.
+
+    ``tests/test_pipeline.py`` builds the small pipeline once for the session; with
+    ``scripts/test.sh``'s two workers (whole files each, in this order:
+    ``--no-loadscope-reorder``) the other worker runs the rest of the suite meanwhile,
+    and ``tests/test_pipeline_experiments.py`` copies the finished build instead of
+    building its own.
+    """
+    rank = {PIPELINE_FIRST: 0, PIPELINE_LAST: 2}
+    items.sort(key=lambda item: rank.get(item.path.name, 1))  # stable: file order kept
+
+
 def repo_params_dict() -> dict:
     """A fresh copy of the repository's params.yaml as plain data."""
     return copy.deepcopy(REPO_PARAMS)

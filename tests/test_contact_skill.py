@@ -244,27 +244,30 @@ class _Sideways:
 def test_dagger_rows_follow_the_policy_and_carry_the_skills_labels(skill):
     """A DAgger round: the base's rows first and unchanged; the new roll-outs numbered
     after them, roll-out i driven by policy i mod 2 (here policies that only slide
-    sideways, which the skill never does, so the path shows who drove), every visited
-    observation labelled with what the skill does there; the same rows on one worker
-    and on two."""
+    sideways, which the skill never does, so the path shows who drove; numbered from 3,
+    so the roll-out's number, not its place in the round, picks the policy), every
+    visited observation labelled with what the skill does there; the same rows on one
+    worker and on two, other rows for another dataset's part."""
     cfg = ContactAugmentParams()
     cell = dataclasses.replace(PARAMS.cell("impedance").with_value("sim.max_steps", 12),
                                obs_mode=ObsMode.POSE_WRENCH)
     states = draw_states(PARAMS.base.seed, "validation", 3, PARAMS.task_space)
-    with open_executor("process", 1) as pool:
-        base = contact_rollout_dataset(skill, states[:2], cell, cfg, 7, pool)
+    with open_executor("process", 1) as pool:  # 3 base roll-outs: the new ones start odd
+        base = contact_rollout_dataset(skill, states, cell, cfg, 7, pool)
     drivers = [_Sideways(1.0), _Sideways(-1.0)]
     frames = []
-    for workers in (1, 2):
+    for workers, part in ((1, "a"), (2, "a"), (1, "b")):
         with open_executor("process", workers) as pool:
-            frames.append(dagger_dataset(skill, drivers, base, states, cell, cfg, 7,
-                                         "contact-dagger", pool, chunk=1))
+            frames.append(dagger_dataset(skill, drivers, base, states, cell, cfg, 7, part,
+                                         pool, chunk=1))
     pd.testing.assert_frame_equal(frames[0], frames[1])
+    new_b = frames[2].iloc[len(base):]  # another dataset's part: other errors and noise
+    assert not np.allclose(frames[0].iloc[len(base):]["s_px"], new_b["s_px"])
     df = frames[0]
     assert list(df.columns) == list(schemas.BC_CONTACT_DATASET)
     pd.testing.assert_frame_equal(df.iloc[:len(base)], base)
     new = df.iloc[len(base):]
-    assert sorted(new["start_id"].unique()) == [2, 3, 4]
+    assert sorted(new["start_id"].unique()) == [3, 4, 5]
     obs = new[[*schemas.BC_STATE, *schemas.BC_WRENCH]].to_numpy()
     labels = np.array([skill.act(o).action for o in obs])
     np.testing.assert_allclose(new[list(schemas.BC_ACTION)].to_numpy(), labels, atol=1e-6)
@@ -274,7 +277,28 @@ def test_dagger_rows_follow_the_policy_and_carry_the_skills_labels(skill):
         assert sign * (px[-1] - px[0]) > 0.0003 * (len(px) - 1), (start_id, px)  # the slide
         assert np.ptp(run["s_pz"]) < 1.5e-3  # it never descends
     with pytest.raises(ValueError, match="no policies"):
-        dagger_dataset(skill, [], base, states, cell, cfg, 7, "contact-dagger", None)
+        dagger_dataset(skill, [], base, states, cell, cfg, 7, "a", None)
+
+
+def test_relabel_stage_refuses_another_datasets_policies(tmp_path):
+    """The stage pairs the entry's base dataset with that dataset's own policies: a
+    policy folder or a dataset file named otherwise is one clear error naming it, and
+    nothing is written."""
+    from peginhole.config import load_params
+    from peginhole.stages.relabel_contact import run_relabel_contact
+
+    from conftest import REPO
+
+    params = load_params(REPO / "params.yaml")
+    base = params.dagger_datasets["exp_6"].base
+    out = tmp_path / "exp_6.parquet"
+    for policies, data, wrong in ((tmp_path / "exp_6_naive", tmp_path / f"{base}.parquet",
+                                   "exp_6_naive"),
+                                  (tmp_path / base, tmp_path / "exp_6_naive.parquet",
+                                   "exp_6_naive")):
+        with pytest.raises(InputError, match=rf"name: expected .* {base!r}, found {wrong}$"):
+            run_relabel_contact(params, "exp_6", tmp_path / "contact", policies, data, out)
+    assert not out.exists()
 
 
 def test_naive_twin_rows_carry_each_frame_wrench():

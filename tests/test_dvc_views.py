@@ -79,7 +79,7 @@ def _shown_header(repo: Path) -> tuple[list[str], int]:
 
 def _policy_datasets() -> list[str]:
     params = load_params(REPO / "params.yaml")
-    return [*params.datasets, *params.contact_datasets]
+    return [*params.datasets, *params.wrench_datasets]
 
 
 def test_a_width_change_at_the_default_scale_fits_200_columns(tmp_path):

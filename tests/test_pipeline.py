@@ -126,17 +126,52 @@ def _copy_repo(dest: Path) -> Path:
     return dest
 
 
+def _shared_root(tmp_path_factory) -> Path:
+    """A folder every xdist worker of this session sees (the parent of the workers' own
+    temporary folders), or this process's temporary folder without xdist."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+def built_copy(tmp_path_factory, name: str) -> tuple[Path, str]:
+    """A copy of the small pipeline after its first ``dvc repro``, and that run's output.
+
+    The pipeline is built once per test session, by whichever module asks first (another
+    one waits on a file lock), in a copy of the repository (:func:`_copy_repo`); each
+    module then gets a copy of that build of its own (git, DVC cache and outputs). With
+    ``scripts/test.sh``'s two workers, ``tests/conftest.py`` runs this module first and
+    tests/test_pipeline_experiments.py last, so the build is ready when the second asks.
+    """
+    from filelock import FileLock
+
+    root = _shared_root(tmp_path_factory)
+    built, log = root / "small-pipeline" / "repo", root / "small-pipeline-repro.txt"
+    with FileLock(str(root / "small-pipeline.lock")):
+        if not log.exists():
+            shutil.rmtree(built.parent, ignore_errors=True)
+            _copy_repo(built)
+            log.write_text(_run(built, "dvc", "repro"))
+    dest = tmp_path_factory.mktemp(name) / "repo"
+    shutil.copytree(built, dest, symlinks=True)
+    return dest, log.read_text()
+
+
 @pytest.fixture(scope="module")
-def repo(tmp_path_factory) -> Path:
-    return _copy_repo(tmp_path_factory.mktemp("pipeline") / "repo")
+def built(tmp_path_factory) -> tuple[Path, str]:
+    return built_copy(tmp_path_factory, "pipeline")
 
 
-def test_repro_builds_everything_then_nothing(repo):
+@pytest.fixture(scope="module")
+def repo(built) -> Path:
+    return built[0]
+
+
+def test_repro_builds_everything_then_nothing(built):
+    repo, out = built  # the first dvc repro's output: every stage ran
     stages = _stages(repo)
     assert {"align@default", "align@literal", "train@exp_3", "evaluate_policy@gen_1",
             "evaluate_skill@exp_4_trajectory", "evaluate_reference@scripted", "robustness",
             "report"} <= stages
-    out = _run(repo, "dvc", "repro")
     assert _ran(out) == stages
     assert "Data and pipelines are up to date" in _run(repo, "dvc", "status")
     geo = pd.read_parquet(repo / "data" / "features" / "geometric.parquet")

@@ -1,9 +1,10 @@
 """DVC experiments on the small pipeline, in a temporary copy of their own.
 
 ``dvc exp run -S`` retrains what a parameter reaches and ``dvc exp show`` reads it in a
-terminal; a queued experiment runs the code it was queued with. A copy of its own (not
-``tests/test_pipeline.py``'s) so that the two files build their pipelines side by side
-on the two workers ``scripts/test.sh`` runs.
+terminal; a queued experiment runs the code it was queued with. A copy of its own of
+the session's one build of the small pipeline (``test_pipeline.built_copy``): this
+module runs last (``tests/conftest.py``), beside the rest of the suite, while
+``tests/test_pipeline.py`` builds first on the other worker.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from test_pipeline import _copy_repo, _ran, _run, _run_columns, _stages
+from test_pipeline import _ran, _run, _run_columns, _stages, built_copy
 
 pytestmark = pytest.mark.pipeline
 
@@ -32,7 +33,7 @@ def _commit_run(repo: Path) -> None:
 
 @pytest.fixture(scope="module")
 def repo(tmp_path_factory) -> Path:
-    return _copy_repo(tmp_path_factory.mktemp("experiments") / "repo")
+    return built_copy(tmp_path_factory, "experiments")[0]
 
 
 def test_dvc_views_fit_a_terminal(repo):

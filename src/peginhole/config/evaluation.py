@@ -118,13 +118,13 @@ class EvalParams(Section):
                                   "a Dask scheduler address (tcp://host:port) or null")
 
 
-_CONTACT_ROWS = ("exp_1", "exp_4", "scripted", "exp_6", "exp_6_skill", "exp_6_naive",
-                 "tap_and_step", "spiral", "tilted")
+_CONTACT_ROWS = ("exp_1", "exp_4", "scripted", "exp_6", "exp_6_dart", "exp_6_skill",
+                 "exp_6_naive", "tap_and_step", "spiral", "tilted")
 _WRENCH_ROWS = ("exp_6", "exp_6_skill", "exp_6_naive", "tap_and_step", "spiral", "tilted")
 _FORCE_ROWS = ("exp_1", "exp_3", "exp_4", "scripted", *_WRENCH_ROWS)
 _CELL_ROWS = ("exp_1", "exp_3", "exp_4", "scripted")
-ROBUSTNESS_CONTROLLERS = ("exp_1", "exp_3", "exp_4", "scripted", "exp_6", "exp_6_skill",
-                          "exp_6_naive", "tap_and_step", "spiral", "tilted")
+ROBUSTNESS_CONTROLLERS = ("exp_1", "exp_3", "exp_4", "scripted", "exp_6", "exp_6_dart",
+                          "exp_6_skill", "exp_6_naive", "tap_and_step", "spiral", "tilted")
 ROBUSTNESS_FACTORS = {
     "errors.hole_lateral_m": (0.0, 0.00025, 0.0005, 0.001, 0.0015, 0.002),
     "errors.hole_uniform_m": (0.0, 0.001),
@@ -147,7 +147,8 @@ ROBUSTNESS_FACTOR_CONTROLLERS = {
     **dict.fromkeys(("sensor.window_s", "sim.damping_ratio"), _FORCE_ROWS),
     **dict.fromkeys(("parts.clearance_m", "sim.friction", "parts.peg_diameter_m"), _CELL_ROWS),
 }
-"""Which controllers run which factor: the contact rows the perception errors, the rows
+"""Which controllers run which factor: the contact rows (with EXP_6 before its DAgger
+round, the ablation) the perception errors, the rows
 that read the wrench the sensor's noise and bias (the force limit reads the noise-free
 force), every row the limit can stop the filter and the damping, the 0.2 rows the parts
 and friction."""
@@ -171,7 +172,7 @@ class RobustnessParams(Section):
 
     controllers: tuple[str, ...] = param(ROBUSTNESS_CONTROLLERS, lambda v: len(v) >= 1,
                                          "at least one experiment")
-    every_seed: tuple[str, ...] = param(("exp_1", "exp_3", "exp_6", "exp_6_naive"),
+    every_seed: tuple[str, ...] = param(("exp_1", "exp_3", "exp_6", "exp_6_dart", "exp_6_naive"),
                                         lambda v, s: set(v) <= set(s.controllers),
                                         "keys of robustness.controllers")
     n_episodes: int = param(200, count(1), "an integer >= 1")
@@ -181,8 +182,8 @@ class RobustnessParams(Section):
     factor_controllers: dict[str, tuple[str, ...]] = param(
         factory=lambda: dict(ROBUSTNESS_FACTOR_CONTROLLERS))
     compare: dict[str, tuple[str, ...]] = param(
-        factory=lambda: {"exp_6": ("exp_6_naive", "tap_and_step", "spiral", "tilted",
-                                   "exp_1")})
+        factory=lambda: {"exp_6": ("exp_6_dart", "exp_6_naive", "tap_and_step", "spiral",
+                                   "tilted", "exp_1")})
 
     def controllers_of(self, factor: str) -> tuple[str, ...]:
         """The controllers that run ``factor``: its ``factor_controllers`` entry, else all."""

@@ -1,10 +1,11 @@
-"""All of ``params.yaml``: the sections, the three tables, the rules that relate them.
+"""All of ``params.yaml``: the sections, the tables, the rules that relate them.
 
-Three tables drive the pipeline's axes (``dvc.yaml`` expands them with ``foreach``):
+Five tables drive the pipeline's axes (``dvc.yaml`` expands them with ``foreach``):
 ``readings`` (named overrides of ``method``: the project's reading and the paper read
-literally), ``datasets`` (the BC datasets ``augment`` builds) and ``experiments`` (what
-``evaluate`` runs, grouped by what the controller is made of). They have no defaults in
-code: ``params.yaml`` is the one place they are written.
+literally), ``datasets`` (the BC datasets ``augment`` builds), ``contact_datasets``
+(``augment_contact``'s), ``dagger_datasets`` (DAgger rounds on them, ``relabel_contact``)
+and ``experiments`` (what ``evaluate`` runs, grouped by what the controller is made of).
+They have no defaults in code: ``params.yaml`` is the one place they are written.
 
 Where each section is defined:
 
@@ -17,7 +18,8 @@ Where each section is defined:
 ``method``, ``readings``, ``align``, ``models``,       :mod:`peginhole.config.skill`
 ``check``, ``augment``
 ``contact_skill``, ``contact_augment``                 :mod:`peginhole.config.contact`
-``datasets``, ``train``                                :mod:`peginhole.config.learning`
+``datasets``, ``contact_datasets``,                   :mod:`peginhole.config.learning`
+``dagger_datasets``, ``train``
 ``experiments``, ``eval``, ``robustness``, ``report``  :mod:`peginhole.config.evaluation`
 =====================================================  =================================
 """

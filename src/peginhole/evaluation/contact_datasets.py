@@ -68,14 +68,17 @@ def _make_env(cell: Cell):
 
 
 def _rollout(env, skill: ContactSkill, drivers: Sequence[Controller] | None, state: np.ndarray,
-             start_id: int, errors: ErrorsParams, seed: int, stream: str,
+             start_id: int, errors: ErrorsParams, seed: int, stream: tuple[str, ...],
              noise: tuple[float, float]) -> list[tuple]:
     """One roll-out: rows ``(start_id, step, 0, obs (13,), label (6,))``, ``label`` the
     skill's action at ``obs``. The peg is driven by the skill plus Gaussian noise of
     standard deviations ``noise`` (m, rad; DART) when ``drivers`` is None, else by the
-    policy ``drivers[start_id % len(drivers)]`` as it is."""
-    rng = rng_for(seed, f"{stream}-noise", start_id)
-    obs, _ = env.reset(seed=episode_seed(episode_base_seed(seed, stream), start_id),
+    policy ``drivers[start_id % len(drivers)]`` as it is. ``stream``: the set of
+    :mod:`~peginhole.evaluation.states` and optionally its part, whose streams draw the
+    noise and the reset seed."""
+    which, *part = stream
+    rng = rng_for(seed, f"{which}-noise", *part, start_id)
+    obs, _ = env.reset(seed=episode_seed(episode_base_seed(seed, which, *part), start_id),
                        options={"initial_state": state, "errors": errors})
     driver = drivers[start_id % len(drivers)] if drivers else None
     if hasattr(driver, "reset"):
@@ -96,7 +99,7 @@ def _rollout(env, skill: ContactSkill, drivers: Sequence[Controller] | None, sta
 
 
 def _run_chunk(skill: Pickled, drivers: Pickled, cell: Pickled, items: Sequence[tuple],
-               seed: int, stream: str, noise: tuple[float, float]) -> list[tuple]:
+               seed: int, stream: tuple[str, ...], noise: tuple[float, float]) -> list[tuple]:
     env = cached("envs", cell, _make_env)
     s = cached("controllers", skill, lambda x: x)
     d = cached("controllers", drivers, lambda x: x)
@@ -106,13 +109,15 @@ def _run_chunk(skill: Pickled, drivers: Pickled, cell: Pickled, items: Sequence[
 
 def _labelled_rollouts(skill: ContactSkill, drivers: Sequence[Controller] | None,
                        states: np.ndarray, start_ids: Sequence[int], cell: Cell,
-                       cfg: ContactAugmentParams, seed: int, stream: str, pool: cf.Executor,
-                       chunk: int) -> pd.DataFrame:
+                       cfg: ContactAugmentParams, seed: int, stream: tuple[str, ...],
+                       pool: cf.Executor, chunk: int) -> pd.DataFrame:
     """Roll-outs from ``states (S, 7)`` numbered ``start_ids``, every visited observation
-    labelled by ``skill``; the errors of roll-out ``i`` from ``seed``, ``stream`` and its
-    number, so the rows do not depend on the engine or the chunking."""
+    labelled by ``skill``; the errors, noise and reset seed of roll-out ``i`` from
+    ``seed``, ``stream`` (a set name and optionally its part) and its number, so the rows
+    do not depend on the engine or the chunking."""
+    which, *part = stream
     items = [(int(i), np.asarray(s, float), rollout_errors(
-        cell.errors, cfg, rng_for(seed, f"{stream}-errors", int(i))))
+        cell.errors, cfg, rng_for(seed, f"{which}-errors", *part, int(i))))
         for i, s in zip(start_ids, states, strict=True)]
     chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
     task = (Pickled.of(skill), Pickled.of(tuple(drivers) if drivers else None), Pickled.of(cell))
@@ -136,23 +141,24 @@ def contact_rollout_dataset(skill: ContactSkill, states: np.ndarray, cell: Cell,
     come from ``seed`` and the start's index, so the dataset does not depend on the engine
     or the chunking."""
     return _labelled_rollouts(skill, None, states, range(len(states)), cell, cfg, seed,
-                              "contact-augment", pool, chunk)
+                              ("contact-augment",), pool, chunk)
 
 
 def dagger_dataset(skill: ContactSkill, policies: Sequence[Controller], base: pd.DataFrame,
                    states: np.ndarray, cell: Cell, cfg: ContactAugmentParams, seed: int,
-                   stream: str, pool: cf.Executor, chunk: int = 4) -> pd.DataFrame:
+                   part: str, pool: cf.Executor, chunk: int = 4) -> pd.DataFrame:
     """A DAgger round: ``base`` (a contact dataset, columns :data:`COLUMNS`) and the
     roll-outs of ``policies`` from ``states (S, 7)`` in ``cell``, roll-out ``i`` driven
     by ``policies[i % len(policies)]`` with no noise added, every visited observation
     labelled with ``skill``'s action. The new roll-outs are numbered after the base's
     (``start_id`` from ``max + 1``), so a split by roll-out keeps each whole; their
-    errors and reset seeds come from ``seed`` and ``stream`` (one per dataset)."""
+    errors and reset seeds come from ``seed`` and the ``contact-dagger`` set's part
+    ``part`` (the dataset's name: one stream per dataset, as its states)."""
     if not policies:
         raise ValueError("dagger_dataset: no policies to roll out")
     first = int(base["start_id"].max()) + 1 if len(base) else 0
     new = _labelled_rollouts(skill, policies, states, range(first, first + len(states)),
-                             cell, cfg, seed, stream, pool, chunk)
+                             cell, cfg, seed, ("contact-dagger", part), pool, chunk)
     return pd.concat([base[list(COLUMNS)], new], ignore_index=True)
 
 

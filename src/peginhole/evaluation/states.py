@@ -24,16 +24,18 @@ STREAMS = {"evaluation": "evaluation-states", "robustness": "robustness-states",
 """Set name → the name of its random stream."""
 
 
-def episode_base_seed(seed: int, which: str) -> int:
+def episode_base_seed(seed: int, which: str, part: str | None = None) -> int:
     """The base of set ``which``'s per-episode reset seeds
-    (:func:`peginhole.evaluation.runner.episode_seed`), from a stream of its own.
+    (:func:`peginhole.evaluation.runner.episode_seed`), from a stream of its own (with
+    ``part``, of that named part of the set).
 
     Within a set every controller's episode ``i`` gets the same seed (the same
     perception errors and noise: paired comparisons); two sets never share an episode's
     draws, so a choice made on validation episodes, or a policy trained on the contact
     roll-outs, never sees the error directions and noise of an evaluation episode.
     """
-    return int(rng_for(seed, "episodes", STREAMS[which]).integers(2**63 - 1))
+    keys = (STREAMS[which],) if part is None else (STREAMS[which], part)
+    return int(rng_for(seed, "episodes", *keys).integers(2**63 - 1))
 
 
 def draw_states(seed: int, which: str, n: int, space: TaskSpaceParams,
