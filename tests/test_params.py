@@ -129,6 +129,8 @@ def _table_error(edit, match):
     (lambda d: d["dagger_datasets"]["exp_6"].update(base="exp_6_naive"),
      r"dagger_datasets\.exp_6\.base: expected a contact_rollout dataset of contact_datasets "
      r"\['exp_6_dart'\] or an earlier key of dagger_datasets \[\], found 'exp_6_naive'"),
+    (lambda d: d["contact_datasets"].update(exp_1={"labels": "contact_rollout"}),
+     r"contact_datasets\.exp_1: expected a name not in datasets \(each writes"),
     (lambda d: d["dagger_datasets"].update(exp_3={"base": "exp_6_dart"}),
      r"dagger_datasets\.exp_3: expected a name not in datasets or contact_datasets"),
     (lambda d: d["datasets"]["exp_1"].update(reading="literl"),

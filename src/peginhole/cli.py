@@ -87,6 +87,9 @@ def _reading(name: str) -> str:
     return _table_key("readings", name, list(params().readings))
 
 
+_CONTACT_MODELS = Annotated[Path, typer.Option(
+    "--models", help="Folder of the contact skill's models.", show_default=False)]
+
 _PARAMS_OPTION = Annotated[Path | None, typer.Option(
     "--params", help="Parameter file, as before the sub-command (default params.yaml); read "
     "only by commands that need parameters.", show_default=False)]
@@ -329,8 +332,7 @@ def contact_models(
 def augment_contact(
     dataset: Annotated[str, typer.Argument(help="A key of params.yaml's contact_datasets "
                                            "table.", show_default=False)],
-    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the contact "
-                                             "skill's models.", show_default=False)],
+    models_dir: _CONTACT_MODELS,
     poses: Annotated[Path, _path("poses.parquet of the contact demonstrations.")],
     out: Annotated[Path, _path("The dataset's Parquet file.")],
 ) -> None:
@@ -352,8 +354,7 @@ def augment_contact(
 def relabel_contact(
     dataset: Annotated[str, typer.Argument(help="A key of params.yaml's dagger_datasets "
                                            "table.", show_default=False)],
-    models_dir: Annotated[Path, typer.Option("--models", help="Folder of the contact "
-                                             "skill's models.", show_default=False)],
+    models_dir: _CONTACT_MODELS,
     policies: Annotated[Path, _path("Folder of the base dataset's policies (seed_<k>/).")],
     base: Annotated[Path, _path("The base dataset's Parquet file.")],
     out: Annotated[Path, _path("The dataset's Parquet file.")],

@@ -138,14 +138,9 @@ class Params(Section):
                 raise Invalid(f"readings.{name}", "a name other than 'policies' (models/policies "
                               "holds the trained policies)", name)
             self._method_for(name)
-        for name in self.contact_datasets:
-            _check_name("contact_datasets", name)
-            if name in self.datasets:
-                raise Invalid(f"contact_datasets.{name}", "a name not in datasets (both "
-                              "write data/bc/<name>.parquet)", name)
+        self._check_dataset_names()
         self._check_dagger_datasets()
         for name, d in self.datasets.items():
-            _check_name("datasets", name)
             if d.reading not in self.readings:
                 raise Invalid(f"datasets.{name}.reading", f"one of the readings "
                               f"{sorted(self.readings)}", d.reading)
@@ -191,15 +186,23 @@ class Params(Section):
         policies observe ``pose_wrench``."""
         return (*self.contact_datasets, *self.dagger_datasets)
 
+    def _check_dataset_names(self) -> None:
+        """Every name of the three dataset tables is a name, and used in one of them only
+        (each writes ``data/bc/<name>.parquet`` and ``models/policies/<name>/``)."""
+        earlier: list[str] = []
+        for table in ("datasets", "contact_datasets", "dagger_datasets"):
+            for name in getattr(self, table):
+                _check_name(table, name)
+                if any(name in getattr(self, t) for t in earlier):
+                    raise Invalid(f"{table}.{name}", f"a name not in {' or '.join(earlier)} "
+                                  "(each writes data/bc/<name>.parquet)", name)
+            earlier.append(table)
+
     def _check_dagger_datasets(self) -> None:
         rollouts = [k for k, d in self.contact_datasets.items()
                     if d.labels == Labels.CONTACT_ROLLOUT]
         earlier: list[str] = []
         for name, d in self.dagger_datasets.items():
-            _check_name("dagger_datasets", name)
-            if name in self.datasets or name in self.contact_datasets:
-                raise Invalid(f"dagger_datasets.{name}", "a name not in datasets or "
-                              "contact_datasets (each writes data/bc/<name>.parquet)", name)
             if d.base not in rollouts and d.base not in earlier:
                 raise Invalid(f"dagger_datasets.{name}.base", "a contact_rollout dataset of "
                               f"contact_datasets {rollouts} or an earlier key of "

@@ -24,6 +24,11 @@ STREAMS = {"evaluation": "evaluation-states", "robustness": "robustness-states",
 """Set name → the name of its random stream."""
 
 
+def _stream(which: str, part: str | None) -> tuple[str, ...]:
+    """The keys of set ``which``'s stream, or of its named ``part``."""
+    return (STREAMS[which],) if part is None else (STREAMS[which], part)
+
+
 def episode_base_seed(seed: int, which: str, part: str | None = None) -> int:
     """The base of set ``which``'s per-episode reset seeds
     (:func:`peginhole.evaluation.runner.episode_seed`), from a stream of its own (with
@@ -34,14 +39,12 @@ def episode_base_seed(seed: int, which: str, part: str | None = None) -> int:
     draws, so a choice made on validation episodes, or a policy trained on the contact
     roll-outs, never sees the error directions and noise of an evaluation episode.
     """
-    keys = (STREAMS[which],) if part is None else (STREAMS[which], part)
-    return int(rng_for(seed, "episodes", *keys).integers(2**63 - 1))
+    return int(rng_for(seed, "episodes", *_stream(which, part)).integers(2**63 - 1))
 
 
 def draw_states(seed: int, which: str, n: int, space: TaskSpaceParams,
                 part: str | None = None) -> np.ndarray:
     """The seeded initial states ``(n, 7)`` (tip m, quaternion x, y, z, w) of set ``which``;
     with ``part``, of that named part of the set (a stream of its own)."""
-    rng = rng_for(seed, STREAMS[which]) if part is None else rng_for(seed, STREAMS[which], part)
-    R, p = peg_pose(sample_task_space(rng, n, space))
+    R, p = peg_pose(sample_task_space(rng_for(seed, *_stream(which, part)), n, space))
     return policy_state(R, p)
