@@ -263,6 +263,9 @@ contact_skill:              # the contact skill (EXP_6; docs/method.md): stage s
   lateral_admittance_m_per_n: 2.0e-5  # bore: move with the lateral force
   lateral_max_m: 0.0002
   rot_admittance_rad_per_nm: 0.2      # bore: turn with the torque about the tip
+  mouth_depth_m: 0.003      # bore, the tip less than this deep: a rim resting on the face
+  mouth_lever_fraction: 0.7 #   (centre of pressure beyond this fraction of the peg radius)
+  mouth_step_m: 0.0001      #   steps the tip this far away from it (0: off; docs/method.md)
 
 contact_augment:            # EXP_6's dataset: the contact skill rolled out in the cell under sampled errors
   n_starts: 1200            # training-stream start states, one roll-out each (400 before: docs/method.md)

@@ -65,7 +65,7 @@ def main() -> None:
                        if len(ok) else "-")
                 steps = f"{ok['steps'].median():.0f}" if len(ok) else "-"
                 print(f"{variant or 'defaults'} {change or 'nominal'}: "
-                      f"{100 * ep['success'].mean():.0f}% "
+                      f"{100 * ep['success'].mean():.1f}% "
                       f"{ep['failure_reason'].value_counts().to_dict()} steps {steps}, "
                       f"filtered peak p95 {p95} ({time.perf_counter() - start:.0f} s)",
                       flush=True)

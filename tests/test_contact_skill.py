@@ -192,6 +192,28 @@ def test_bore_descends_compliantly_and_stops_short(skill):
     assert skill.act(_obs([0.0, 0.0, z - 0.0002])).action[2] == 0.0
 
 
+@pytest.mark.parametrize(("depth", "lever", "moved"), [
+    (0.001, 0.009, True),    # just inside the mouth, the rim on the face beside it
+    (0.001, 0.005, False),   # the centre of pressure well inside the rim: not a rim
+    (0.004, 0.009, False),   # deeper than mouth_depth_m: the bore's admittance alone
+])
+def test_bore_steps_away_from_a_rim_resting_on_the_face(skill, depth, lever, moved):
+    assert (lever > CFG.mouth_lever_fraction * skill.face.peg_radius_m) == (lever > 0.007)
+    # a point force pushing up at the rim on the -x side, as the face pushes a rim on it
+    force = np.array([0.0, 0.0, 8.0])
+    torque = np.cross([-lever, 0.0, 0.0], force)
+    a = skill.act(_obs([0.0, 0.0, -depth], force, torque))
+    off = dataclasses.replace(skill, cfg=dataclasses.replace(CFG, mouth_step_m=0.0))
+    b = off.act(_obs([0.0, 0.0, -depth], force, torque))
+    assert a.stage == b.stage == BORE
+    # the torque about the tip is the rim's: yielding to it lifts that side (+y rotation)
+    assert a.action[4] == pytest.approx(b.action[4])
+    assert a.action[4] > 0
+    np.testing.assert_allclose(a.action[0] - b.action[0], CFG.mouth_step_m if moved else 0.0,
+                               atol=1e-12)
+    np.testing.assert_allclose(a.action[[1, 2]], b.action[[1, 2]])
+
+
 def test_controller_needs_the_wrench_and_pickles(skill):
     ctrl = ContactController(skill)
     with pytest.raises(ValueError, match="needs the pose_wrench observation"):

@@ -27,6 +27,9 @@ class ContactSkillParams(Section):
     ``search_height_m`` (come down ``hop_descent_m``: the landing is the tap); else
     **approach** (the ProMP of the demonstrations' approaches, its descent slowed to
     ``descent_gain`` of the height above the face, at least ``touch_step_m``).
+    In the bore's first ``mouth_depth_m``, a rim resting on the face (the centre of
+    pressure beyond ``mouth_lever_fraction`` of the peg radius from the axis) moves the
+    tip ``mouth_step_m`` away from it (0: off).
     """
 
     onset_m: float = param(0.001, positive, "a length > 0 m", unit="m")
@@ -52,6 +55,10 @@ class ContactSkillParams(Section):
     lateral_max_m: float = param(0.0002, non_negative, "a step >= 0 m", unit="m")
     rot_admittance_rad_per_nm: float = param(0.2, non_negative,
                                              "a compliance >= 0 rad/(N·m)", unit="rad/(N·m)")
+    mouth_depth_m: float = param(0.003, non_negative, "a depth >= 0 m", unit="m")
+    mouth_lever_fraction: float = param(0.7, within(0, 1), "a fraction of the peg radius "
+                                        "in [0, 1]")
+    mouth_step_m: float = param(0.0001, non_negative, "a step >= 0 m", unit="m")
 
 
 @dataclass(frozen=True)

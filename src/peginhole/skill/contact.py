@@ -240,13 +240,21 @@ class ContactSkill:
         """Descend to ``stop_short_m`` above the mating depth, slowing within
         ``bore_slow_zone_m`` of it and as the contact force nears ``bore_force_n`` (where
         the descent stops), moving with the lateral force and turning with the torque
-        about the tip."""
+        about the tip. Just inside the mouth (tip less than ``mouth_depth_m`` deep), a
+        centre of pressure near the rim says the rim rests on the face beside the mouth
+        (yielding to its torque alone tilts the peg into a jam): the tip also steps
+        ``mouth_step_m`` away from it, towards the hole's axis."""
         c = self.cfg
         to_go = float(p[2]) - (c.stop_short_m - self.approach.depth)
         step = c.bore_slow_step_m if to_go < c.bore_slow_zone_m else c.bore_step_m
         ease = max(0.0, 1.0 - float(np.linalg.norm(force)) / c.bore_force_n)
         dz = -max(0.0, min(step * ease, to_go))
         dxy = _clip_norm(c.lateral_admittance_m_per_n * force[:2], c.lateral_max_m)
+        if c.mouth_step_m and -float(p[2]) < c.mouth_depth_m and force[2] > 0.0:
+            lever = float(np.hypot(torque[0], torque[1])) / force[2]
+            if lever > c.mouth_lever_fraction * self.face.peg_radius_m:
+                # the peg is in the mouth with its rim on the face: the hole is the other way
+                dxy = dxy - c.mouth_step_m * pressure_direction(force, torque)[0]
         dr = c.rot_admittance_rad_per_nm * np.array([torque[0], torque[1], 0.0])
         return np.array([dxy[0], dxy[1], dz, *dr])
 
