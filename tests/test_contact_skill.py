@@ -192,26 +192,27 @@ def test_bore_descends_compliantly_and_stops_short(skill):
     assert skill.act(_obs([0.0, 0.0, z - 0.0002])).action[2] == 0.0
 
 
-@pytest.mark.parametrize(("depth", "lever", "moved"), [
-    (0.001, 0.009, True),    # just inside the mouth, the rim on the face beside it
-    (0.001, 0.005, False),   # the centre of pressure well inside the rim: not a rim
-    (0.004, 0.009, False),   # deeper than mouth_depth_m: the bore's admittance alone
+@pytest.mark.parametrize(("depth", "rim", "force", "moved"), [
+    (0.001, (-0.009, 0.0), (0.0, 0.0, 8.0), (1.0, 0.0)),    # just inside the mouth, a rim
+    (0.001, (0.0, 0.009), (1.0, -2.0, 8.0), (0.0, -1.0)),   # on the face: step away from it
+    (0.001, (-0.005, 0.0), (0.0, 0.0, 8.0), None),   # the centre well inside the rim
+    (0.004, (-0.009, 0.0), (0.0, 0.0, 8.0), None),   # deeper than mouth_depth_m
+    (0.001, (-0.009, 0.0), (0.0, 0.0, 0.4), None),   # below the contact threshold
+    (0.001, (-0.009, 0.0), (6.0, 6.0, 8.0), None),   # nearer horizontal: a wall's push
 ])
-def test_bore_steps_away_from_a_rim_resting_on_the_face(skill, depth, lever, moved):
-    assert (lever > CFG.mouth_lever_fraction * skill.face.peg_radius_m) == (lever > 0.007)
-    # a point force pushing up at the rim on the -x side, as the face pushes a rim on it
-    force = np.array([0.0, 0.0, 8.0])
-    torque = np.cross([-lever, 0.0, 0.0], force)
+def test_bore_steps_away_from_a_rim_resting_on_the_face(skill, depth, rim, force, moved):
+    assert (np.hypot(*rim) > CFG.mouth_lever_fraction * skill.face.peg_radius_m) == (
+        np.hypot(*rim) > 0.007)
+    # a point force at the rim, as the face pushes a rim resting on it
+    force = np.array(force)
+    torque = np.cross([*rim, 0.0], force)
     a = skill.act(_obs([0.0, 0.0, -depth], force, torque))
     off = dataclasses.replace(skill, cfg=dataclasses.replace(CFG, mouth_step_m=0.0))
     b = off.act(_obs([0.0, 0.0, -depth], force, torque))
     assert a.stage == b.stage == BORE
-    # the torque about the tip is the rim's: yielding to it lifts that side (+y rotation)
-    assert a.action[4] == pytest.approx(b.action[4])
-    assert a.action[4] > 0
-    np.testing.assert_allclose(a.action[0] - b.action[0], CFG.mouth_step_m if moved else 0.0,
-                               atol=1e-12)
-    np.testing.assert_allclose(a.action[[1, 2]], b.action[[1, 2]])
+    np.testing.assert_allclose(a.action[2:], b.action[2:])  # the rule moves only x, y
+    step = CFG.mouth_step_m * np.array(moved if moved else (0.0, 0.0))
+    np.testing.assert_allclose(a.action[:2] - b.action[:2], step, atol=1e-12)
 
 
 def test_controller_needs_the_wrench_and_pickles(skill):

@@ -27,9 +27,11 @@ class ContactSkillParams(Section):
     ``search_height_m`` (come down ``hop_descent_m``: the landing is the tap); else
     **approach** (the ProMP of the demonstrations' approaches, its descent slowed to
     ``descent_gain`` of the height above the face, at least ``touch_step_m``).
-    In the bore's first ``mouth_depth_m``, a rim resting on the face (the centre of
-    pressure beyond ``mouth_lever_fraction`` of the peg radius from the axis) moves the
-    tip ``mouth_step_m`` away from it (0: off).
+    In the bore's first ``mouth_depth_m``, a rim resting on the face (pressed by more
+    than ``contact_force_n``, the force nearer vertical than horizontal, the centre of
+    pressure beyond ``mouth_lever_fraction`` of the peg radius from the peg's axis)
+    moves the tip ``mouth_step_m`` away from it, towards the hole's axis (0: off; so
+    does a ``mouth_depth_m`` at most ``drop_m``).
     """
 
     onset_m: float = param(0.001, positive, "a length > 0 m", unit="m")

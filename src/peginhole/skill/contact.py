@@ -241,16 +241,22 @@ class ContactSkill:
         ``bore_slow_zone_m`` of it and as the contact force nears ``bore_force_n`` (where
         the descent stops), moving with the lateral force and turning with the torque
         about the tip. Just inside the mouth (tip less than ``mouth_depth_m`` deep), a
-        centre of pressure near the rim says the rim rests on the face beside the mouth
-        (yielding to its torque alone tilts the peg into a jam): the tip also steps
-        ``mouth_step_m`` away from it, towards the hole's axis."""
+        normal force above ``contact_force_n`` that is nearer vertical than horizontal
+        (the face's, not a wall's) with its centre of pressure near the rim says the rim
+        rests on the face beside the mouth (yielding to its torque alone tilts the peg
+        into a jam): the tip also steps ``mouth_step_m`` away from that centre, towards
+        the hole's axis, on top of the admittance's step."""
         c = self.cfg
         to_go = float(p[2]) - (c.stop_short_m - self.approach.depth)
         step = c.bore_slow_step_m if to_go < c.bore_slow_zone_m else c.bore_step_m
         ease = max(0.0, 1.0 - float(np.linalg.norm(force)) / c.bore_force_n)
         dz = -max(0.0, min(step * ease, to_go))
         dxy = _clip_norm(c.lateral_admittance_m_per_n * force[:2], c.lateral_max_m)
-        if c.mouth_step_m and -float(p[2]) < c.mouth_depth_m and force[2] > 0.0:
+        if (c.mouth_step_m and -float(p[2]) < c.mouth_depth_m
+                and force[2] > c.contact_force_n
+                and float(np.hypot(force[0], force[1])) < force[2]):
+            # pressed (more than the contact threshold), and by the face rather than a
+            # wall of the bore (the force nearer the face's normal than a wall's)
             lever = float(np.hypot(torque[0], torque[1])) / force[2]
             if lever > c.mouth_lever_fraction * self.face.peg_radius_m:
                 # the peg is in the mouth with its rim on the face: the hole is the other way
