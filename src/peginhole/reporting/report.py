@@ -86,7 +86,8 @@ def comparisons(results: dict[str, Result], base_seed: int) -> list[dict[str, An
     return out
 
 
-def _find(comps: list[dict[str, Any]], a: str, b: str) -> dict[str, Any] | None:
+def find_comparison(comps: list[dict[str, Any]], a: str, b: str) -> dict[str, Any] | None:
+    """The comparison of ``a`` and ``b`` in ``comps`` (either way round), or None."""
     for c in comps:
         if {c["a"], c["b"]} == {a, b}:
             return c
@@ -100,7 +101,7 @@ def ranking(results: dict[str, Result], comps: list[dict[str, Any]],
     ordered = sorted(keys, key=lambda k: -results[k].metrics["success_rate"])
     text = label(ordered[0], results[ordered[0]].metrics)
     for prev, k in itertools.pairwise(ordered):
-        c = _find(comps, prev, k)
+        c = find_comparison(comps, prev, k)
         text += " > " if c and c["significant"] else " ≈ "
         text += label(k, results[k].metrics)
     return text
@@ -146,7 +147,7 @@ def claim_verdicts(results: dict[str, Result], comps: list[dict[str, Any]],
     about it, then a summary count of the directions."""
     lines, counts = [], {}
     for claim in claims:
-        c = _find(comps, claim.a, claim.b)
+        c = find_comparison(comps, claim.a, claim.b)
         if c is None:
             continue
         sign = 1.0 if c["a"] == claim.a else -1.0
