@@ -102,35 +102,45 @@ def _missing(path: Path, where: str, expected: str) -> InputError:
     return InputError(path, where, expected, "missing")
 
 
+def _table_entries(doc: dict) -> dict[tuple, tuple[str, str, Any]]:
+    """``success_table.json`` as ``{(row, mode): (where, field, entry)}``."""
+    return {(row, mode): (f"{row} {mode}", f"row '{row}', mode '{mode}'", entry)
+            for row, modes in doc.items() for mode, entry in modes.items()}
+
+
+def _robustness_entries(doc: dict) -> dict[tuple, tuple[str, str, Any]]:
+    """``robustness.json`` as ``{(controller, factor, level): (where, field, point)}``."""
+    return {(ctrl, factor, p["level"]): (
+                f"{ctrl} {factor}={p['level']:g}",
+                f"controller '{ctrl}', factor '{factor}', level {p['level']:g}", p)
+            for ctrl, factors in doc.items() for factor, points in factors.items()
+            for p in points}
+
+
+def _rate_checks(committed: Path, rebuilt: Path, name: str, entries, expected: str
+                 ) -> list[RateCheck]:
+    """Every entry of the committed file ``name`` against the rebuild's; ``entries``
+    flattens one file's document, ``expected`` names what a missing entry should be."""
+    pa, pb = Path(committed) / name, Path(rebuilt) / name
+    ours, theirs = entries(_load(committed, name)), entries(_load(rebuilt, name))
+    out = []
+    for key, (where, field, entry) in ours.items():
+        if key not in theirs:
+            raise _missing(pb, field, expected)
+        out.append(_pair(pa, pb, where, entry, theirs[key][2]))
+    return out
+
+
 def table_checks(committed: Path, rebuilt: Path) -> list[RateCheck]:
     """Every row × mode of the committed ``success_table.json`` against the rebuild's."""
-    pa, pb = Path(committed) / "success_table.json", Path(rebuilt) / "success_table.json"
-    a, b = _load(committed, "success_table.json"), _load(rebuilt, "success_table.json")
-    out = []
-    for row, modes in a.items():
-        for mode, entry in modes.items():
-            where = f"{row} {mode}"
-            if mode not in b.get(row, {}):
-                raise _missing(pb, f"row '{row}', mode '{mode}'", "the committed table's rows")
-            out.append(_pair(pa, pb, where, entry, b[row][mode]))
-    return out
+    return _rate_checks(committed, rebuilt, "success_table.json", _table_entries,
+                        "the committed table's rows")
 
 
 def robustness_checks(committed: Path, rebuilt: Path) -> list[RateCheck]:
     """Every point (controller, factor, level) of the committed ``robustness.json``."""
-    pa, pb = Path(committed) / "robustness.json", Path(rebuilt) / "robustness.json"
-    a, b = _load(committed, "robustness.json"), _load(rebuilt, "robustness.json")
-    out = []
-    for ctrl, factors in a.items():
-        for factor, points in factors.items():
-            theirs = {p["level"]: p for p in b.get(ctrl, {}).get(factor, [])}
-            for p in points:
-                where = f"{ctrl} {factor}={p['level']:g}"
-                if p["level"] not in theirs:
-                    raise _missing(pb, f"controller '{ctrl}', factor '{factor}', level "
-                                   f"{p['level']:g}", "the committed study's points")
-                out.append(_pair(pa, pb, where, p, theirs[p["level"]]))
-    return out
+    return _rate_checks(committed, rebuilt, "robustness.json", _robustness_entries,
+                        "the committed study's points")
 
 
 def _outcome(c: dict[str, Any]) -> str:
